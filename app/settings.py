@@ -1,0 +1,124 @@
+"""Every setting the service reads from the environment, read in this one place.
+
+| Variable | Default | Meaning |
+|---|---|---|
+| `DATABASE_URL` | `sqlite:///<data dir>/woundsim.db` | SQLAlchemy URL. `postgresql+psycopg://user@host/db` lets many worker hosts share one queue; a plain `postgresql://` URL is read as psycopg 3. |
+| `WOUNDSIM_DATA_DIR` | `./data` | the SQLite file and the results folder (`<data dir>/jobs/<job id>/…`); on several hosts this folder must be shared (the compose file mounts one volume). |
+| `WOUNDSIM_TOKENS` | unset | comma-separated bearer tokens, each `name:token` or a bare `token` (its owner name is then `token-` + the first 8 hex digits of its SHA-256). Set: every API call needs `Authorization: Bearer <token>` and each token sees only its own jobs. Unset: no authentication, and `woundsim serve` binds to loopback only. |
+| `WOUNDSIM_MAX_ELEMENTS` | `3000000` | largest estimated element count accepted for a submitted case. |
+| `WOUNDSIM_LEASE_S` | `30` | lease of a claimed case; workers renew it every third of this. A worker that dies is noticed after at most this long. |
+| `WOUNDSIM_MAX_ATTEMPTS` | `3` | how often a case is started before a system failure is final. |
+| `WOUNDSIM_EXECUTOR` | `solver.run:run_case` | `module:function` the worker's solver process runs (signature of `solver.run.run_case`). |
+| `WOUNDSIM_THREADS` | CPU count ÷ solver processes | numba threads per solver process. |
+| `WOUNDSIM_POLL_S` | `1.0` | how often an idle worker looks for work. |
+| `WOUNDSIM_LOG_LEVEL` | `INFO` | log level of `woundsim serve` and the workers. |
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping
+
+
+# every environment variable the service reads (the deployment test holds docker-compose.yml to this list)
+ENVIRONMENT = ("DATABASE_URL", "WOUNDSIM_DATA_DIR", "WOUNDSIM_TOKENS", "WOUNDSIM_MAX_ELEMENTS", "WOUNDSIM_LEASE_S",
+               "WOUNDSIM_MAX_ATTEMPTS", "WOUNDSIM_EXECUTOR", "WOUNDSIM_THREADS", "WOUNDSIM_POLL_S",
+               "WOUNDSIM_LOG_LEVEL")
+
+
+def _get(env: Mapping[str, str], name: str) -> str | None:
+    assert name in ENVIRONMENT, name
+    value = env.get(name)
+    return None if value is None or not value.strip() else value.strip()
+
+
+def log_level(env: Mapping[str, str] | None = None) -> str:
+    return (_get(os.environ if env is None else env, "WOUNDSIM_LOG_LEVEL") or "INFO").upper()
+
+
+class SettingsError(ValueError):
+    """An environment variable holds a value the service cannot use."""
+
+
+def _parse_tokens(raw: str | None) -> dict[str, str]:
+    """`"alice:s3cret,bob:t0k"` or `"s3cret,t0k"` → {token: owner name}."""
+    tokens: dict[str, str] = {}
+    if not raw or not raw.strip():
+        return tokens
+    for item in raw.split(","):
+        item = item.strip()
+        if not item:
+            continue
+        if ":" in item:
+            name, token = (s.strip() for s in item.split(":", 1))
+            if not name or not token:
+                raise SettingsError(f"WOUNDSIM_TOKENS: entry {item!r} must be 'name:token'")
+        else:
+            token = item
+            name = "token-" + hashlib.sha256(token.encode()).hexdigest()[:8]
+        if len(token) < 8:
+            raise SettingsError(f"WOUNDSIM_TOKENS: the token of {name!r} is shorter than 8 characters")
+        if token in tokens:
+            raise SettingsError(f"WOUNDSIM_TOKENS: a token appears twice (owners {tokens[token]!r}, {name!r})")
+        tokens[token] = name
+    return tokens
+
+
+def _number(env: Mapping[str, str], name: str, default, kind, minimum):
+    raw = _get(env, name)
+    if raw is None:
+        return default
+    try:
+        value = kind(raw)
+    except ValueError:
+        raise SettingsError(f"{name}={raw!r} is not a valid {kind.__name__}") from None
+    if value < minimum:
+        raise SettingsError(f"{name}={raw!r} must be at least {minimum}")
+    return value
+
+
+@dataclass(frozen=True)
+class Settings:
+    data_dir: Path
+    database_url: str
+    tokens: dict[str, str] = field(default_factory=dict)   # token → owner name
+    max_elements: int = 3_000_000
+    lease_s: float = 30.0
+    max_attempts: int = 3
+    executor: str = "solver.run:run_case"
+    threads: int | None = None
+    poll_s: float = 1.0
+
+    @property
+    def results_dir(self) -> Path:
+        return self.data_dir / "jobs"
+
+    @property
+    def auth_enabled(self) -> bool:
+        return bool(self.tokens)
+
+    @property
+    def is_sqlite(self) -> bool:
+        return self.database_url.startswith("sqlite")
+
+    @classmethod
+    def from_env(cls, env: Mapping[str, str] | None = None, *, data_dir: str | Path | None = None) -> "Settings":
+        env = os.environ if env is None else env
+        data = Path(data_dir if data_dir is not None else _get(env, "WOUNDSIM_DATA_DIR") or "./data").resolve()
+        url = _get(env, "DATABASE_URL") or f"sqlite:///{data / 'woundsim.db'}"
+        if url.startswith("postgresql://") or url.startswith("postgres://"):
+            url = "postgresql+psycopg://" + url.split("://", 1)[1]
+        executor = _get(env, "WOUNDSIM_EXECUTOR") or "solver.run:run_case"
+        if ":" not in executor:
+            raise SettingsError(f"WOUNDSIM_EXECUTOR={executor!r} must be 'module:function'")
+        return cls(
+            data_dir=data, database_url=url, tokens=_parse_tokens(_get(env, "WOUNDSIM_TOKENS")),
+            max_elements=_number(env, "WOUNDSIM_MAX_ELEMENTS", 3_000_000, int, 1),
+            lease_s=_number(env, "WOUNDSIM_LEASE_S", 30.0, float, 0.5),
+            max_attempts=_number(env, "WOUNDSIM_MAX_ATTEMPTS", 3, int, 1),
+            executor=executor,
+            threads=_number(env, "WOUNDSIM_THREADS", None, int, 1),
+            poll_s=_number(env, "WOUNDSIM_POLL_S", 1.0, float, 0.01),
+        )

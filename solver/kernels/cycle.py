@@ -1,0 +1,106 @@
+"""The explicit time loop in numba: element pass, stable time step, nodal update, repeated.
+
+Running many cycles inside one compiled call avoids Python overhead per step; the Python
+driver (`solver.simulation`) calls it for chunks of steps and does output, audit, progress,
+cancellation and the watchdog in between.
+
+Time step (LS-DYNA/Radioss): dt_e = L / (Q + sqrt(Q^2 + c^2)) per element inside the element
+pass, dt = safety * min_e dt_e (safety 0.9 by default).
+"""
+import numpy as np
+import numba
+
+from solver.kernels.element_pass import element_pass
+from solver.kernels.node_pass import N_SUMS, SUM_EXTERNAL_WORK, SUM_KINETIC, SUM_NONFINITE, SUM_WALL_WORK, node_pass
+
+STATUS_OK = 0
+STATUS_DT_COLLAPSE = 1
+STATUS_NONFINITE = 2
+STATUS_NO_ELEMENT = 3
+
+
+@numba.njit(cache=True)
+def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
+               x, v, mass, constrained, external_force, node_slot_ptr, node_slots,
+               conn, material, mat_params, vol0, vol, dev_stress, pressure, plastic_strain, energy,
+               temperature, alive, bulk_visc_energy, hourglass_energy, element_forces,
+               hourglass_coef, q_quadratic, q_linear, wall_on, wall_z,
+               chunk_dt, chunk_dt_element, chunk_died, chunk_sums, work_totals):
+    """Advance until max_steps cycles are done or time reaches t_end.
+
+    work_totals (3,) accumulates (external work, wall work, kinetic energy at the last cycle).
+    Returns (time, dt_old, steps, status, element, died): status STATUS_*; element is the
+    element setting the time step (or at fault); died counts elements eroded in these cycles.
+    """
+    element_forces_flat = element_forces.reshape((element_forces.shape[0] * 8, 3))
+    steps = 0
+    died = 0
+    dt_element = -1
+    while steps < max_steps and time < t_end:
+        element_pass(x, v, conn, material, mat_params, vol0, vol, dev_stress, pressure, plastic_strain,
+                     energy, temperature, alive, bulk_visc_energy, hourglass_energy, element_forces,
+                     dt_old, hourglass_coef, q_quadratic, q_linear, chunk_dt, chunk_dt_element, chunk_died)
+        dt_min = 1e300
+        dt_element = -1
+        for c in range(chunk_dt.shape[0]):
+            died += chunk_died[c]
+            if chunk_dt[c] < dt_min:
+                dt_min = chunk_dt[c]
+                dt_element = chunk_dt_element[c]
+        if dt_element < 0:
+            dt_new = dt_cap            # no live element left (free flight)
+        else:
+            dt_new = min(safety * dt_min, dt_cap)
+        if not (dt_new < 1e300):
+            return time, dt_old, steps, STATUS_NONFINITE, dt_element, died
+        if dt_new < dt_floor:
+            return time, dt_old, steps, STATUS_DT_COLLAPSE, dt_element, died
+        if time + dt_new > t_end:
+            dt_new = max(t_end - time, 1e-3 * dt_new)
+        node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots, external_force,
+                  dt_old, dt_new, wall_on, wall_z, chunk_sums)
+        kinetic = 0.0
+        nonfinite = 0.0
+        for c in range(chunk_sums.shape[0]):
+            kinetic += chunk_sums[c, SUM_KINETIC]
+            work_totals[0] += chunk_sums[c, SUM_EXTERNAL_WORK]
+            work_totals[1] += chunk_sums[c, SUM_WALL_WORK]
+            nonfinite += chunk_sums[c, SUM_NONFINITE]
+        work_totals[2] = kinetic
+        time += dt_new
+        dt_old = dt_new
+        steps += 1
+        if nonfinite > 0.0:
+            return time, dt_old, steps, STATUS_NONFINITE, dt_element, died
+    return time, dt_old, steps, STATUS_OK, dt_element, died
+
+
+@numba.njit(cache=True)
+def energy_sums(vol0, energy, alive, bulk_visc_energy, hourglass_energy, conn, mass, v):
+    """(internal of live elements, eroded internal, bulk-viscous, hourglass, kinetic of free nodes).
+
+    Internal energy excludes the bulk-viscous work (reported on its own line). Free nodes are
+    nodes no live element holds any more (their kinetic energy is the eroded kinetic energy).
+    Serial sums: called at output intervals only, deterministic.
+    """
+    internal = 0.0
+    eroded = 0.0
+    viscous = 0.0
+    hourglass = 0.0
+    held = np.zeros(mass.shape[0], dtype=np.uint8)
+    for e in range(vol0.shape[0]):
+        stored = energy[e] * vol0[e] - bulk_visc_energy[e]
+        viscous += bulk_visc_energy[e]
+        hourglass += hourglass_energy[e]
+        if alive[e] > 0.0:
+            internal += stored
+            for a in range(8):
+                held[conn[e, a]] = 1
+        else:
+            eroded += stored + bulk_visc_energy[e]
+            viscous -= bulk_visc_energy[e]
+    free_kinetic = 0.0
+    for n in range(mass.shape[0]):
+        if held[n] == 0:
+            free_kinetic += 0.5 * mass[n] * (v[n, 0] ** 2 + v[n, 1] ** 2 + v[n, 2] ** 2)
+    return internal, eroded, viscous, hourglass, free_kinetic

@@ -1,0 +1,189 @@
+"""Geometry of the 8-node hexahedron with one-point integration.
+
+Flanagan & Belytschko 1981 ("A uniform strain hexahedron and quadrilateral with orthogonal
+hourglass control", IJNME 17): the gradient vectors b_a = dV/dx_a of the element volume with
+respect to its node coordinates give the exact volume V = sum_a x_a b_xa and the mean velocity
+gradient L = (1/V) sum_a v_a (x) b_a; the gamma vectors used for hourglass control are
+orthogonal to every linear field, so a uniform strain field produces no hourglass force.
+Node order as VTK_HEXAHEDRON / LS-DYNA (0-3 bottom counter-clockwise, 4-7 above them).
+"""
+import numpy as np
+import numba
+
+from solver.kernels.scratch import stack_array_3x3, stack_array_3x8
+
+# FB hourglass base vectors h_1..h_4 (the non-linear modes of the trilinear element).
+HOURGLASS_BASE = np.array([
+    [1, 1, -1, -1, -1, -1, 1, 1],
+    [1, -1, -1, 1, -1, 1, 1, -1],
+    [1, -1, 1, -1, 1, -1, 1, -1],
+    [-1, 1, -1, 1, 1, -1, 1, -1]], dtype=np.float64)
+
+FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}   # no 'nnan'/'ninf': the watchdog needs NaN checks
+
+
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+def _fb(y2, y3, y4, y5, y6, y8, z2, z3, z4, z5, z6, z8):
+    return (y2 * ((z6 - z3) - (z4 - z5)) + y3 * (z2 - z4) + y4 * ((z3 - z8) - (z5 - z2))
+            + y5 * ((z8 - z6) - (z2 - z4)) + y6 * (z5 - z2) + y8 * (z4 - z5)) * (1.0 / 12.0)
+
+
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+def volume_gradients(xe, b):
+    """b[i, a] = dV/dx_ia for the element with node coordinates xe[i, a]; returns V.
+
+    FB 1981 Appendix: b_x of node a is _fb of the y and z coordinates of the nodes that play the
+    roles of FB's nodes 2, 3, 4, 5, 6, 8 for node a; b_y and b_z follow by the cyclic change
+    (y, z) -> (z, x) -> (x, y). Node a's six nodes (0-based) are
+        0: 1 2 3 4 5 7   1: 2 3 0 5 6 4   2: 3 0 1 6 7 5   3: 0 1 2 7 4 6
+        4: 7 6 5 0 3 1   5: 4 7 6 1 0 2   6: 5 4 7 2 1 3   7: 6 5 4 3 2 0
+    The 24 lines are written out with constant indices (generated from that table) so that the
+    coordinates stay in registers; a table-driven loop measured 1.x slower.
+    tests/unit/test_kernel_hex8.py checks them against the table form and a 2x2x2 Gauss integral.
+    """
+    b[0, 0] = _fb(xe[1, 1], xe[1, 2], xe[1, 3], xe[1, 4], xe[1, 5], xe[1, 7],
+                  xe[2, 1], xe[2, 2], xe[2, 3], xe[2, 4], xe[2, 5], xe[2, 7])
+    b[1, 0] = _fb(xe[2, 1], xe[2, 2], xe[2, 3], xe[2, 4], xe[2, 5], xe[2, 7],
+                  xe[0, 1], xe[0, 2], xe[0, 3], xe[0, 4], xe[0, 5], xe[0, 7])
+    b[2, 0] = _fb(xe[0, 1], xe[0, 2], xe[0, 3], xe[0, 4], xe[0, 5], xe[0, 7],
+                  xe[1, 1], xe[1, 2], xe[1, 3], xe[1, 4], xe[1, 5], xe[1, 7])
+    b[0, 1] = _fb(xe[1, 2], xe[1, 3], xe[1, 0], xe[1, 5], xe[1, 6], xe[1, 4],
+                  xe[2, 2], xe[2, 3], xe[2, 0], xe[2, 5], xe[2, 6], xe[2, 4])
+    b[1, 1] = _fb(xe[2, 2], xe[2, 3], xe[2, 0], xe[2, 5], xe[2, 6], xe[2, 4],
+                  xe[0, 2], xe[0, 3], xe[0, 0], xe[0, 5], xe[0, 6], xe[0, 4])
+    b[2, 1] = _fb(xe[0, 2], xe[0, 3], xe[0, 0], xe[0, 5], xe[0, 6], xe[0, 4],
+                  xe[1, 2], xe[1, 3], xe[1, 0], xe[1, 5], xe[1, 6], xe[1, 4])
+    b[0, 2] = _fb(xe[1, 3], xe[1, 0], xe[1, 1], xe[1, 6], xe[1, 7], xe[1, 5],
+                  xe[2, 3], xe[2, 0], xe[2, 1], xe[2, 6], xe[2, 7], xe[2, 5])
+    b[1, 2] = _fb(xe[2, 3], xe[2, 0], xe[2, 1], xe[2, 6], xe[2, 7], xe[2, 5],
+                  xe[0, 3], xe[0, 0], xe[0, 1], xe[0, 6], xe[0, 7], xe[0, 5])
+    b[2, 2] = _fb(xe[0, 3], xe[0, 0], xe[0, 1], xe[0, 6], xe[0, 7], xe[0, 5],
+                  xe[1, 3], xe[1, 0], xe[1, 1], xe[1, 6], xe[1, 7], xe[1, 5])
+    b[0, 3] = _fb(xe[1, 0], xe[1, 1], xe[1, 2], xe[1, 7], xe[1, 4], xe[1, 6],
+                  xe[2, 0], xe[2, 1], xe[2, 2], xe[2, 7], xe[2, 4], xe[2, 6])
+    b[1, 3] = _fb(xe[2, 0], xe[2, 1], xe[2, 2], xe[2, 7], xe[2, 4], xe[2, 6],
+                  xe[0, 0], xe[0, 1], xe[0, 2], xe[0, 7], xe[0, 4], xe[0, 6])
+    b[2, 3] = _fb(xe[0, 0], xe[0, 1], xe[0, 2], xe[0, 7], xe[0, 4], xe[0, 6],
+                  xe[1, 0], xe[1, 1], xe[1, 2], xe[1, 7], xe[1, 4], xe[1, 6])
+    b[0, 4] = _fb(xe[1, 7], xe[1, 6], xe[1, 5], xe[1, 0], xe[1, 3], xe[1, 1],
+                  xe[2, 7], xe[2, 6], xe[2, 5], xe[2, 0], xe[2, 3], xe[2, 1])
+    b[1, 4] = _fb(xe[2, 7], xe[2, 6], xe[2, 5], xe[2, 0], xe[2, 3], xe[2, 1],
+                  xe[0, 7], xe[0, 6], xe[0, 5], xe[0, 0], xe[0, 3], xe[0, 1])
+    b[2, 4] = _fb(xe[0, 7], xe[0, 6], xe[0, 5], xe[0, 0], xe[0, 3], xe[0, 1],
+                  xe[1, 7], xe[1, 6], xe[1, 5], xe[1, 0], xe[1, 3], xe[1, 1])
+    b[0, 5] = _fb(xe[1, 4], xe[1, 7], xe[1, 6], xe[1, 1], xe[1, 0], xe[1, 2],
+                  xe[2, 4], xe[2, 7], xe[2, 6], xe[2, 1], xe[2, 0], xe[2, 2])
+    b[1, 5] = _fb(xe[2, 4], xe[2, 7], xe[2, 6], xe[2, 1], xe[2, 0], xe[2, 2],
+                  xe[0, 4], xe[0, 7], xe[0, 6], xe[0, 1], xe[0, 0], xe[0, 2])
+    b[2, 5] = _fb(xe[0, 4], xe[0, 7], xe[0, 6], xe[0, 1], xe[0, 0], xe[0, 2],
+                  xe[1, 4], xe[1, 7], xe[1, 6], xe[1, 1], xe[1, 0], xe[1, 2])
+    b[0, 6] = _fb(xe[1, 5], xe[1, 4], xe[1, 7], xe[1, 2], xe[1, 1], xe[1, 3],
+                  xe[2, 5], xe[2, 4], xe[2, 7], xe[2, 2], xe[2, 1], xe[2, 3])
+    b[1, 6] = _fb(xe[2, 5], xe[2, 4], xe[2, 7], xe[2, 2], xe[2, 1], xe[2, 3],
+                  xe[0, 5], xe[0, 4], xe[0, 7], xe[0, 2], xe[0, 1], xe[0, 3])
+    b[2, 6] = _fb(xe[0, 5], xe[0, 4], xe[0, 7], xe[0, 2], xe[0, 1], xe[0, 3],
+                  xe[1, 5], xe[1, 4], xe[1, 7], xe[1, 2], xe[1, 1], xe[1, 3])
+    b[0, 7] = _fb(xe[1, 6], xe[1, 5], xe[1, 4], xe[1, 3], xe[1, 2], xe[1, 0],
+                  xe[2, 6], xe[2, 5], xe[2, 4], xe[2, 3], xe[2, 2], xe[2, 0])
+    b[1, 7] = _fb(xe[2, 6], xe[2, 5], xe[2, 4], xe[2, 3], xe[2, 2], xe[2, 0],
+                  xe[0, 6], xe[0, 5], xe[0, 4], xe[0, 3], xe[0, 2], xe[0, 0])
+    b[2, 7] = _fb(xe[0, 6], xe[0, 5], xe[0, 4], xe[0, 3], xe[0, 2], xe[0, 0],
+                  xe[1, 6], xe[1, 5], xe[1, 4], xe[1, 3], xe[1, 2], xe[1, 0])
+    return (xe[0, 0] * b[0, 0] + xe[0, 1] * b[0, 1] + xe[0, 2] * b[0, 2] + xe[0, 3] * b[0, 3]
+            + xe[0, 4] * b[0, 4] + xe[0, 5] * b[0, 5] + xe[0, 6] * b[0, 6] + xe[0, 7] * b[0, 7])
+
+
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+def _face_cross2(xe, n0, n1, n2, n3):
+    """|d1 x d2|^2 for the face n0 n1 n2 n3 with diagonals d1 = x2 - x0, d2 = x3 - x1 (= 4 area^2)."""
+    d1x = xe[0, n2] - xe[0, n0]; d1y = xe[1, n2] - xe[1, n0]; d1z = xe[2, n2] - xe[2, n0]
+    d2x = xe[0, n3] - xe[0, n1]; d2y = xe[1, n3] - xe[1, n1]; d2z = xe[2, n3] - xe[2, n1]
+    cx = d1y * d2z - d1z * d2y; cy = d1z * d2x - d1x * d2z; cz = d1x * d2y - d1y * d2x
+    return cx * cx + cy * cy + cz * cz
+
+
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+def _larger(a, b):
+    return a if a > b else b
+
+
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+def characteristic_length(xe, volume):
+    """L = V / largest face area (LS-DYNA and Radioss sdlen3: for a brick its smallest height).
+    The face area is half the norm of the cross product of its diagonals. The six faces are
+    written out (constant indices keep the coordinates in registers)."""
+    max_cross2 = _larger(_larger(_larger(_face_cross2(xe, 0, 1, 2, 3), _face_cross2(xe, 4, 5, 6, 7)),
+                                 _larger(_face_cross2(xe, 0, 1, 5, 4), _face_cross2(xe, 1, 2, 6, 5))),
+                         _larger(_face_cross2(xe, 2, 3, 7, 6), _face_cross2(xe, 3, 0, 4, 7)))
+    return 2.0 * volume / np.sqrt(max_cross2)
+
+
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+def _mode_dots(w, i):
+    """(h_m . w[i, :]) for the four hourglass modes, summed by pairs of nodes (17 adds, not 28)."""
+    p01 = w[i, 0] + w[i, 1]; p23 = w[i, 2] + w[i, 3]; p45 = w[i, 4] + w[i, 5]; p67 = w[i, 6] + w[i, 7]
+    m01 = w[i, 0] - w[i, 1]; m23 = w[i, 2] - w[i, 3]; m45 = w[i, 4] - w[i, 5]; m67 = w[i, 6] - w[i, 7]
+    return ((p01 - p23) + (p67 - p45),      # h_1 = + + - - - - + +
+            (m01 - m23) + (m67 - m45),      # h_2 = + - - + - + + -
+            (m01 + m23) + (m45 + m67),      # h_3 = + - + - + - + -
+            (m45 + m67) - (m01 + m23))      # h_4 = - + - + + - + -
+
+
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+def _spread_modes(g, i, q0, q1, q2, q3):
+    """g[i, a] = sum_m q_m h_ma (the transpose of _mode_dots)."""
+    s = q0 + q1; d = q0 - q1; t = q2 + q3; u = q2 - q3
+    g[i, 0] = s + u; g[i, 1] = d - u; g[i, 2] = u - s; g[i, 3] = -(d + u)
+    g[i, 4] = t - s; g[i, 5] = -(d + t); g[i, 6] = s + t; g[i, 7] = d - t
+
+
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+def viscous_hourglass(xe, ve, L, coefficient, P, g):
+    """Flanagan-Belytschko viscous hourglass (FB 1981 eq. 3.19-3.21) without forming gamma.
+
+    With gamma_ma = h_ma - (1/V) sum_j X_mj b_ja, X_mj = h_m . x_j, and sum_a b_ja v_ia = V L_ij
+    (L the velocity gradient of the current configuration), the mode rates are
+        q_mi = sum_a gamma_ma v_ia = h_m . v_i - sum_j X_mj L_ij
+    and the forces f_ia = -c sum_m q_mi gamma_ma split into
+        f_ia = -g[i, a] + (1/V) sum_j P[i, j] b_ja,  g[i, a] = c sum_m q_mi h_ma,  P[i, j] = c sum_m q_mi X_mj,
+    i.e. a per-node term plus a (non-symmetric) stress-like term that joins sigma b. This is the
+    same force as the gamma form up to rounding, at about a third of its operations.
+    Fills P and g; returns the dissipated power c sum |q|^2 [W].
+    """
+    X00, X10, X20, X30 = _mode_dots(xe, 0)
+    X01, X11, X21, X31 = _mode_dots(xe, 1)
+    X02, X12, X22, X32 = _mode_dots(xe, 2)
+    power = 0.0
+    for i in range(3):
+        h0, h1, h2, h3 = _mode_dots(ve, i)
+        Li0 = L[i, 0]; Li1 = L[i, 1]; Li2 = L[i, 2]
+        q0 = h0 - (X00 * Li0 + X01 * Li1 + X02 * Li2)
+        q1 = h1 - (X10 * Li0 + X11 * Li1 + X12 * Li2)
+        q2 = h2 - (X20 * Li0 + X21 * Li1 + X22 * Li2)
+        q3 = h3 - (X30 * Li0 + X31 * Li1 + X32 * Li2)
+        power += q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3
+        q0 *= coefficient; q1 *= coefficient; q2 *= coefficient; q3 *= coefficient
+        P[i, 0] = q0 * X00 + q1 * X10 + q2 * X20 + q3 * X30
+        P[i, 1] = q0 * X01 + q1 * X11 + q2 * X21 + q3 * X31
+        P[i, 2] = q0 * X02 + q1 * X12 + q2 * X22 + q3 * X32
+        _spread_modes(g, i, q0, q1, q2, q3)
+    return coefficient * power
+
+
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+def add_viscous_hourglass(xe, ve, b, inv_volume, coefficient, fe):
+    """Add the viscous hourglass forces of viscous_hourglass to fe (the element pass folds P
+    into its stress instead); returns the power. For checks and probes."""
+    L = stack_array_3x3()
+    P = stack_array_3x3()
+    g = stack_array_3x8()
+    for i in range(3):
+        for j in range(3):
+            L[i, j] = 0.0
+            for a in range(8):
+                L[i, j] += ve[i, a] * b[j, a] * inv_volume
+    power = viscous_hourglass(xe, ve, L, coefficient, P, g)
+    for i in range(3):
+        for a in range(8):
+            fe[i, a] += inv_volume * (P[i, 0] * b[0, a] + P[i, 1] * b[1, a] + P[i, 2] * b[2, a]) - g[i, a]
+    return power

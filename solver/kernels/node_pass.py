@@ -1,0 +1,81 @@
+"""The nodal update of the central-difference scheme, with deterministic force assembly.
+
+    f_n = f_ext + sum over the node's (element, corner) slots of element_forces   (fixed order)
+    v_{n+1/2} = v_{n-1/2} + (dt_old + dt_new)/2 * f_n / m
+    x_{n+1}   = x_n + dt_new * v_{n+1/2}
+
+Boundary conditions are velocity constraints per degree of freedom: a constrained DOF keeps the
+velocity it has (0 for fixed or symmetry DOFs, a prescribed value for a piston), and the
+reaction it needs is booked as external work. A frictionless rigid wall z = wall_z stops nodes
+from crossing it (a kinematic constraint; the momentum it removes is booked as wall work).
+Reductions go into per-chunk slots of fixed size, so sums do not depend on the thread count.
+"""
+import numba
+from numba import prange
+
+from solver.kernels.hex8 import FASTMATH
+
+NODE_CHUNK = 2048
+# per-chunk sums written by node_pass
+SUM_KINETIC, SUM_EXTERNAL_WORK, SUM_WALL_WORK, SUM_NONFINITE = 0, 1, 2, 3
+N_SUMS = 4
+
+
+@numba.njit(parallel=True, fastmath=FASTMATH, cache=True)
+def node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots, external_force,
+              dt_old, dt_new, wall_on, wall_z, chunk_sums):
+    """Advance velocities and positions. constrained (nn,) uint8: bit i set = DOF i prescribed.
+
+    chunk_sums[c] = (kinetic energy at t_n, external work of constraints over the step,
+    wall work over the step, count of non-finite velocities)."""
+    n_nodes = x.shape[0]
+    n_chunks = chunk_sums.shape[0]
+    dt_half_sum = 0.5 * (dt_old + dt_new)
+    for chunk in prange(n_chunks):
+        kinetic = 0.0
+        external_work = 0.0
+        wall_work = 0.0
+        nonfinite = 0.0
+        for n in range(chunk * NODE_CHUNK, min((chunk + 1) * NODE_CHUNK, n_nodes)):
+            fx = external_force[n, 0]; fy = external_force[n, 1]; fz = external_force[n, 2]
+            for k in range(node_slot_ptr[n], node_slot_ptr[n + 1]):
+                slot = node_slots[k]
+                fx += element_forces_flat[slot, 0]
+                fy += element_forces_flat[slot, 1]
+                fz += element_forces_flat[slot, 2]
+            m = mass[n]
+            inv_m = 1.0 / m
+            vx0 = v[n, 0]; vy0 = v[n, 1]; vz0 = v[n, 2]
+            vx = vx0 + dt_half_sum * fx * inv_m
+            vy = vy0 + dt_half_sum * fy * inv_m
+            vz = vz0 + dt_half_sum * fz * inv_m
+            bits = constrained[n]
+            if bits != 0:
+                # the reaction R = -f keeps the prescribed velocity; its work R v dt
+                if bits & 1:
+                    vx = vx0
+                    external_work -= dt_half_sum * fx * vx0
+                if bits & 2:
+                    vy = vy0
+                    external_work -= dt_half_sum * fy * vy0
+                if bits & 4:
+                    vz = vz0
+                    external_work -= dt_half_sum * fz * vz0
+            if wall_on:
+                z_next = x[n, 2] + dt_new * vz
+                if z_next < wall_z:
+                    vz_wall = (wall_z - x[n, 2]) / dt_new
+                    if vz_wall > vz:
+                        # momentum taken out by the wall, its work over the step
+                        wall_work += m * (vz_wall - vz) * 0.5 * (vz0 + vz_wall)
+                        vz = vz_wall
+            ax = 0.5 * (vx0 + vx); ay = 0.5 * (vy0 + vy); az = 0.5 * (vz0 + vz)
+            kinetic += 0.5 * m * (ax * ax + ay * ay + az * az)
+            if not (abs(vx) + abs(vy) + abs(vz) < 1e300):
+                nonfinite += 1.0
+            v[n, 0] = vx; v[n, 1] = vy; v[n, 2] = vz
+            x[n, 0] += dt_new * vx; x[n, 1] += dt_new * vy; x[n, 2] += dt_new * vz
+        chunk_sums[chunk, SUM_KINETIC] = kinetic
+        chunk_sums[chunk, SUM_EXTERNAL_WORK] = external_work
+        chunk_sums[chunk, SUM_WALL_WORK] = wall_work
+        chunk_sums[chunk, SUM_NONFINITE] = nonfinite

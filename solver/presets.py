@@ -1,0 +1,44 @@
+"""Accuracy presets: what each level of accuracy means for the mesh, the time step and output.
+
+Element size near the shot line is given relative to the projectile diameter so the same preset
+means the same resolution of the bullet–gel interaction for a 4.5 mm BB and a 5.6 mm bullet.
+The price of each preset is shown by `woundsim study accuracy` and `POST /estimates`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, asdict
+
+
+@dataclass(frozen=True)
+class AccuracyPreset:
+    name: str
+    elements_per_diameter: float      # gelatin element size near the shot line = d / this
+    fine_radius_diameters: float      # radius of the uniformly fine zone, in projectile diameters
+    transverse_growth: float          # geometric growth of the element size outside the fine zone
+    max_element_size: float           # [m] cap on the element size far from the shot line
+    depth_growth: float               # growth of element size along z beyond the fine depth
+    projectile_elements_per_radius: int
+    time_step_safety: float           # global dt = safety × min(element dt)
+    snapshots: int                    # default number of snapshots over the run
+    history_interval: float           # [s] history sampling interval (≤ 1 µs as issue #3 asks)
+    description: str
+
+    def public(self) -> dict:
+        d = asdict(self)
+        d["max_element_size_mm"] = d.pop("max_element_size") * 1e3
+        d["history_interval_us"] = d.pop("history_interval") * 1e6
+        return d
+
+
+PRESETS: dict[str, AccuracyPreset] = {p.name: p for p in (
+    AccuracyPreset("preview", 3.0, 2.5, 1.25, 8e-3, 1.0, 2, 0.9, 6, 1e-6,
+                   "coarse look within seconds: trends only"),
+    AccuracyPreset("standard", 5.0, 3.0, 1.15, 6e-3, 1.0, 3, 0.9, 11, 1e-6,
+                   "default: depth and exit velocity within a few percent of the finest run"),
+    AccuracyPreset("fine", 8.0, 3.5, 1.12, 4e-3, 1.0, 4, 0.9, 21, 0.5e-6,
+                   "publication figures"),
+    AccuracyPreset("reference", 12.0, 4.0, 1.10, 3e-3, 1.0, 6, 0.8, 21, 0.25e-6,
+                   "convergence reference; expensive"),
+)}
+
+PRESET_NAMES = tuple(PRESETS)

@@ -1,0 +1,311 @@
+"""Material library: every constant with its source beside it.
+
+Status tags ([V], [C], [D], [A]) are explained in `solver/reference/__init__.py`; the citations
+point into `shared/research/physics_reference.md` (section numbers in brackets), which names the
+primary papers. SI units throughout: kg/m³, Pa, K, J/(kg·K), m/s.
+
+A material is three independent choices, as in LS-DYNA/Radioss material + EOS cards:
+  * strength (deviatoric response): elastic, J2 with linear hardening, or Johnson–Cook;
+  * equation of state (pressure): linear bulk modulus, Mie–Grüneisen (Us–Up), linear polynomial;
+  * failure: erosion at a critical equivalent plastic strain (None: never erodes on strain).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+CELSIUS_0 = 273.15  # K
+
+
+# ------------------------------------------------------------------------------------------
+# Strength models
+# ------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Elastic:
+    """Purely elastic deviatoric response (hypoelastic, objective rate in the kernel)."""
+
+
+@dataclass(frozen=True)
+class J2LinearHardening:
+    """von Mises plasticity, radial return: σ_y = σ_y0 + H·ε_p (LS-DYNA MAT_010 style)."""
+    yield_stress: float          # σ_y0 [Pa]
+    hardening_modulus: float     # H = dσ_y/dε_p [Pa]
+
+
+@dataclass(frozen=True)
+class JohnsonCook:
+    """σ_y = (A + B ε_pⁿ)(1 + C ln(ε̇*/ε̇0))(1 − T*ᵐ), T* = (T − T_room)/(T_melt − T_room).
+
+    Johnson & Cook 1983 (7th Int. Symp. Ballistics). ε̇* is the equivalent deviatoric strain
+    rate; the rate term is only applied above ε̇0 (no softening below the reference rate).
+    """
+    A: float
+    B: float
+    n: float
+    C: float
+    m: float
+    reference_strain_rate: float = 1.0   # ε̇0 [1/s]
+    room_temperature: float = 293.0      # T_room [K]
+    melt_temperature: float = 1811.0     # T_melt [K]
+
+
+# ------------------------------------------------------------------------------------------
+# Equations of state.  μ = ρ/ρ0 − 1;  E = internal energy per unit *initial* volume [Pa].
+# ------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class LinearEOS:
+    """p = K·μ (with μ = V0/V − 1)."""
+    bulk_modulus: float
+
+
+@dataclass(frozen=True)
+class MieGruneisen:
+    """Us = c0 + s·up Hugoniot referenced Mie–Grüneisen (LS-DYNA *EOS_GRUNEISEN form).
+
+    compression (μ > 0):
+        p = ρ0 c0² μ [1 + (1 − γ0/2) μ − (a/2) μ²] / [1 − (s − 1) μ]² + (γ0 + a μ) E
+    tension (μ < 0):
+        p = ρ0 c0² μ + (γ0 + a μ) E
+    """
+    c0: float
+    s: float
+    gamma0: float
+    a: float = 0.0
+
+
+@dataclass(frozen=True)
+class PolynomialEOS:
+    """Linear-polynomial EOS (LS-DYNA *EOS_LINEAR_POLYNOMIAL):
+    p = C0 + C1 μ + C2 μ² + C3 μ³ + (C4 + C5 μ + C6 μ²) E, with C2 = C6 = 0 in tension (μ < 0).
+    """
+    C0: float = 0.0
+    C1: float = 0.0
+    C2: float = 0.0
+    C3: float = 0.0
+    C4: float = 0.0
+    C5: float = 0.0
+    C6: float = 0.0
+
+
+Strength = Elastic | J2LinearHardening | JohnsonCook
+EOS = LinearEOS | MieGruneisen | PolynomialEOS
+
+
+@dataclass(frozen=True)
+class Material:
+    name: str
+    density: float                       # ρ0 [kg/m³]
+    shear_modulus: float                 # G [Pa]
+    strength: Strength
+    eos: EOS
+    erosion_plastic_strain: float | None = None   # erode when ε_p ≥ this (None: never)
+    pressure_cutoff: float | None = None          # most tensile pressure allowed [Pa] (< 0); None: none
+    specific_heat: float = 0.0           # c_p [J/(kg·K)], for adiabatic heating
+    taylor_quinney: float = 0.9          # fraction of plastic work turned into heat
+    initial_temperature: float = 293.0   # [K]
+    description: str = ""
+    sources: dict[str, str] = field(default_factory=dict)
+
+    def bulk_modulus(self) -> float:
+        """Small-strain bulk modulus K0 implied by the EOS (sets the sound speed)."""
+        eos = self.eos
+        if isinstance(eos, LinearEOS):
+            return eos.bulk_modulus
+        if isinstance(eos, MieGruneisen):
+            return self.density * eos.c0 ** 2
+        return eos.C1
+
+    def sound_speed(self) -> float:
+        """Longitudinal (dilatational) wave speed sqrt((K + 4G/3)/ρ) [m/s]."""
+        return math.sqrt((self.bulk_modulus() + 4.0 * self.shear_modulus / 3.0) / self.density)
+
+    def with_(self, **changes) -> "Material":
+        return replace(self, **changes)
+
+
+class MaterialError(ValueError):
+    """A material card that cannot be used; the message names the material and the field."""
+
+
+def validate_material(mat: Material) -> None:
+    """Reject non-physical constants before any time stepping."""
+    def need(cond: bool, fld: str, why: str):
+        if not cond:
+            raise MaterialError(f"material '{mat.name}': {fld} {why}")
+
+    def finite_positive(value, fld):
+        need(value is not None and math.isfinite(value) and value > 0.0, fld,
+             f"must be a finite positive number (got {value!r})")
+
+    finite_positive(mat.density, "density")
+    need(math.isfinite(mat.shear_modulus) and mat.shear_modulus >= 0.0, "shear_modulus",
+         f"must be finite and >= 0 (got {mat.shear_modulus!r})")
+    eos = mat.eos
+    if isinstance(eos, LinearEOS):
+        finite_positive(eos.bulk_modulus, "eos.bulk_modulus")
+    elif isinstance(eos, MieGruneisen):
+        finite_positive(eos.c0, "eos.c0")
+        need(math.isfinite(eos.s) and eos.s >= 0.0, "eos.s", f"must be >= 0 (got {eos.s!r})")
+        need(math.isfinite(eos.gamma0), "eos.gamma0", "must be finite")
+        need(math.isfinite(eos.a), "eos.a", "must be finite")
+    elif isinstance(eos, PolynomialEOS):
+        for k in ("C0", "C1", "C2", "C3", "C4", "C5", "C6"):
+            need(math.isfinite(getattr(eos, k)), f"eos.{k}", "must be finite")
+        finite_positive(eos.C1, "eos.C1 (the bulk modulus term)")
+    else:
+        raise MaterialError(f"material '{mat.name}': eos is missing or of unknown type {type(eos).__name__}")
+    st = mat.strength
+    if isinstance(st, J2LinearHardening):
+        finite_positive(st.yield_stress, "strength.yield_stress")
+        need(math.isfinite(st.hardening_modulus) and st.hardening_modulus >= 0.0,
+             "strength.hardening_modulus", "must be >= 0")
+    elif isinstance(st, JohnsonCook):
+        finite_positive(st.A, "strength.A")
+        for k in ("B", "n", "C", "m"):
+            need(math.isfinite(getattr(st, k)) and getattr(st, k) >= 0.0, f"strength.{k}", "must be >= 0")
+        finite_positive(st.reference_strain_rate, "strength.reference_strain_rate")
+        need(st.melt_temperature > st.room_temperature, "strength.melt_temperature",
+             "must exceed room_temperature")
+    elif not isinstance(st, Elastic):
+        raise MaterialError(f"material '{mat.name}': unknown strength model {type(st).__name__}")
+    if mat.erosion_plastic_strain is not None:
+        finite_positive(mat.erosion_plastic_strain, "erosion_plastic_strain")
+    if mat.pressure_cutoff is not None:
+        need(math.isfinite(mat.pressure_cutoff) and mat.pressure_cutoff <= 0.0, "pressure_cutoff",
+             "is the most tensile pressure allowed and must be <= 0 (LS-DYNA PC is negative)")
+    if isinstance(st, JohnsonCook) and st.m > 0 and mat.taylor_quinney > 0:
+        finite_positive(mat.specific_heat, "specific_heat (needed for adiabatic heating)")
+
+
+# ------------------------------------------------------------------------------------------
+# The library
+# ------------------------------------------------------------------------------------------
+GELATIN_10PCT_4C = Material(
+    name="gelatin-10pct-4C",
+    description="10 % (Fackler) ballistic gelatin, 250 Bloom, conditioned at 4 °C",
+    density=1030.0,                       # [C] Zochowski 2019 card (§1a)
+    shear_modulus=0.85e6,                 # [C] Zochowski 2019, MAT_010 G (§1c)
+    strength=J2LinearHardening(
+        yield_stress=0.22e6,              # [C] Zochowski 2019, SIGY (§1c)
+        hardening_modulus=0.001e6,        # [C] Zochowski 2019, EH (§1c)
+    ),
+    # [D] c0 = sqrt(C1/ρ0) = 1520 m/s and s = 2.0 reproduce the Zochowski polynomial card exactly
+    # (C2 = C1(2s−1), C3 = C1(s−1)(3s−1)); the card has no energy term, hence γ0 = 0 (§1b).
+    eos=MieGruneisen(c0=1520.0, s=2.0, gamma0=0.0, a=0.0),
+    erosion_plastic_strain=0.9,           # [C] Zochowski FS = 0.9; the seed paper's ε_c = 0.9
+    # [C] Zochowski PC = 0.014 MPa, a tensile cutoff: LS-DYNA expects it negative (§1c note).
+    pressure_cutoff=-0.014e6,
+    specific_heat=0.0, taylor_quinney=0.0,   # no thermal model for gelatin (isothermal)
+    initial_temperature=CELSIUS_0 + 4.0,  # [V] FBI protocol conditioning 4 °C (§1a)
+    sources={"card": "Zochowski 2019, 12th Eur. LS-DYNA Conf. (MaterialMap)",
+             "eos": "derived from the polynomial card (physics_reference §1b)"},
+)
+
+GELATIN_10PCT_4C_POLYNOMIAL = GELATIN_10PCT_4C.with_(
+    name="gelatin-10pct-4C-polynomial",
+    description="10 % gelatin with the linear-polynomial EOS exactly as in the Zochowski 2019 card",
+    eos=PolynomialEOS(C0=0.0, C1=2380e6, C2=7140e6, C3=11900e6),  # [C] Zochowski 2019 (§1b)
+)
+
+STEEL_1006 = Material(
+    name="steel-1006",
+    description="AISI 1006 mild steel (7N6 core and jacket); Johnson–Cook 1983 set",
+    density=7896.0,                      # [C] Büyük 2019 card (§2d)
+    shear_modulus=81.8e9,                # [C] Büyük 2019 (§2e)
+    strength=JohnsonCook(A=350e6, B=275e6, n=0.36, C=0.022, m=1.00,     # [V/C] JC 1983 (§2a)
+                         reference_strain_rate=1.0, room_temperature=293.0,
+                         melt_temperature=1811.0),
+    eos=MieGruneisen(c0=4569.0, s=1.49, gamma0=2.17),   # [C] Büyük 2019 card (§2d)
+    specific_heat=462.0,                 # [C] Büyük 2019 (§2e)
+    sources={"strength": "Johnson & Cook 1983", "eos": "Büyük, Balaban, Penekli 2019"},
+)
+
+LEAD = Material(
+    name="lead",
+    description="Lead core/filler; Zochowski 2019 JC strength (the softer of the two published sets)",
+    density=11340.0,                     # [V] Steinberg handbook value via Uintah (§2b)
+    shear_modulus=18.4e9 / (2.0 * 1.42),  # [D] G = E/(2(1+ν)), E 18.4 GPa, ν 0.42 [C] Zochowski (§2e)
+    strength=JohnsonCook(A=24e6, B=40e6, n=1.0, C=0.01, m=1.0,          # [C] Zochowski 2019 (§2b)
+                         reference_strain_rate=1.0, room_temperature=293.0,
+                         melt_temperature=760.0),                     # [C] Flores-Johnson 2011
+    eos=MieGruneisen(c0=2010.0, s=1.54, gamma0=2.84, a=0.54),          # [C] Radioss "Plumbum" (§2d)
+    specific_heat=124.0,                 # [C] Flores-Johnson 2011 (§2b)
+    sources={"strength": "Zochowski 2019", "eos": "Altair Radioss manual (MaterialMap)"},
+)
+
+COPPER_OFHC = Material(
+    name="copper-ofhc",
+    description="OFHC copper (plating, jackets); Johnson–Cook 1983 set",
+    density=8960.0,                      # [V/C] Radioss copper example (§2d)
+    shear_modulus=46e9,                  # [C] Uintah (§2e)
+    strength=JohnsonCook(A=90e6, B=292e6, n=0.31, C=0.025, m=1.09,      # [V/C] JC 1983 (§2a)
+                         reference_strain_rate=1.0, room_temperature=293.0,
+                         melt_temperature=1356.0),
+    eos=MieGruneisen(c0=3940.0, s=1.489, gamma0=2.02, a=0.47),         # [V/C] Steinberg/Radioss (§2d)
+    specific_heat=383.0,                 # (§2e)
+)
+
+GILDING_METAL = Material(
+    name="gilding-metal",
+    description="Gilding-metal jacket; cartridge brass (CuZn30) JC 1983 as surrogate (gilding-metal "
+                "constants not found, physics_reference §2c)",
+    density=8520.0,                      # [C] Flores-Johnson 2011 brass jacket (§2c)
+    shear_modulus=40e9,                  # [C] LSTC deck cartridge brass (§2e)
+    strength=JohnsonCook(A=112e6, B=505e6, n=0.42, C=0.009, m=1.68,     # [V/C] JC 1983 brass (§2a)
+                         reference_strain_rate=1.0, room_temperature=293.0,
+                         melt_temperature=1189.0),
+    eos=LinearEOS(bulk_modulus=146.6e9),  # [C] LSTC deck K (§2e); MG card for brass is suspect (§2d)
+    specific_heat=385.0,                 # (§2e)
+)
+
+POLYMER_TIP = Material(
+    name="polymer-tip",
+    description="Acetal (POM) tip of expanding bullets; datasheet values, V-MAX tip polymer not stated",
+    density=1420.0,                      # [C] POM datasheet 1.41–1.43 g/cm³ (§2g)
+    # [A] E = 3.0 GPa (flexural modulus, §2g) with ν = 0.35 assumed: G = E/(2(1+ν)), K = E/(3(1−2ν)).
+    shear_modulus=3.0e9 / 2.7,
+    strength=J2LinearHardening(yield_stress=70e6, hardening_modulus=0.1e9),  # [C] tensile 70 MPa; H [A]
+    eos=LinearEOS(bulk_modulus=3.0e9 / 0.9),
+    erosion_plastic_strain=0.4,          # [A] elongation at break 30–40 % (§2g)
+)
+
+STEEL_42CRMO4 = Material(
+    name="steel-42CrMo4",
+    description="42CrMo4 steel of the DynELA/Abaqus Taylor-bar benchmark",
+    density=7830.0,                      # [V] DynELA v4 docs (§5b)
+    shear_modulus=206.9e9 / (2.0 * 1.3),  # [D] E 206.9 GPa, ν 0.3 [V] DynELA (§5b)
+    strength=JohnsonCook(A=806e6, B=614e6, n=0.168, C=0.0089, m=1.1,   # [V] DynELA (§5b)
+                         reference_strain_rate=1.0, room_temperature=CELSIUS_0 + 20.0,
+                         melt_temperature=CELSIUS_0 + 1540.0),
+    eos=LinearEOS(bulk_modulus=206.9e9 / (3.0 * (1.0 - 2.0 * 0.3))),   # [D] K = E/(3(1−2ν))
+    specific_heat=460.0, taylor_quinney=0.9,                          # [V] DynELA (§5b)
+    initial_temperature=CELSIUS_0 + 20.0,
+)
+
+STEEL_ELASTIC = Material(
+    name="steel-elastic",
+    description="Linear-elastic steel for wave-speed verification (E 210 GPa, ν 0.3, ρ 7850)",
+    density=7850.0,                      # solver_anchors §5.4
+    shear_modulus=210e9 / 2.6,
+    strength=Elastic(),
+    eos=LinearEOS(bulk_modulus=210e9 / 1.2),
+)
+
+STEEL_BB = STEEL_1006.with_(
+    name="steel-bb",
+    description="Carbon-steel BB of the FBI gelatin calibration (ρ 7850 as in the protocol check)",
+    density=7850.0,                      # [D] physics_reference §1d BB mass derivation uses 7850
+)
+
+LIBRARY: dict[str, Material] = {m.name: m for m in (
+    GELATIN_10PCT_4C, GELATIN_10PCT_4C_POLYNOMIAL, STEEL_1006, LEAD, COPPER_OFHC, GILDING_METAL,
+    POLYMER_TIP, STEEL_42CRMO4, STEEL_ELASTIC, STEEL_BB)}
+
+GELATIN_PRESETS = {"10pct-4C": GELATIN_10PCT_4C, "10pct-4C-polynomial": GELATIN_10PCT_4C_POLYNOMIAL}
+
+
+def get_material(name: str) -> Material:
+    try:
+        return LIBRARY[name]
+    except KeyError:
+        raise MaterialError(f"unknown material '{name}'; known: {', '.join(sorted(LIBRARY))}") from None

@@ -1,0 +1,1 @@
+"""Verification (exact answers) and validation (gelatin shots) cases behind `woundsim verify`."""

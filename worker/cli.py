@@ -1,0 +1,99 @@
+"""The service commands of `woundsim`: `serve` (API + local workers) and `worker`.
+
+`add_service_commands(subparsers)` adds both to the `woundsim` parser (woundsim/cli.py); each sets
+`func`, called with the parsed namespace and returning the exit code. `python -m worker.cli serve …`
+runs them without the rest of the command line.
+"""
+from __future__ import annotations
+
+import argparse
+import ipaddress
+import logging
+import os
+import signal
+import subprocess
+import sys
+
+from worker.main import add_worker_arguments, configure_logging, run_worker
+
+log = logging.getLogger("woundsim.serve")
+
+
+def is_loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False
+
+
+def add_service_commands(subparsers) -> None:
+    serve = subparsers.add_parser(
+        "serve", help="run the web API with local workers",
+        description="Start the API (OpenAPI docs at /docs) and N local worker processes. Without DATABASE_URL the "
+                    "queue is a SQLite file in the data folder.")
+    serve.add_argument("--host", default="127.0.0.1",
+                       help="address to bind (default 127.0.0.1; any other needs WOUNDSIM_TOKENS)")
+    serve.add_argument("--port", type=int, default=8000, help="port (default 8000)")
+    serve.add_argument("--workers", type=int, default=1,
+                       help="local solver processes (cases at once); 0 runs the API alone (default 1)")
+    serve.add_argument("--data-dir", default=None, help="data folder (default WOUNDSIM_DATA_DIR or ./data)")
+    serve.add_argument("--log-level", default="info", choices=["debug", "info", "warning", "error"])
+    serve.set_defaults(func=run_serve)
+
+    worker = subparsers.add_parser(
+        "worker", help="claim and run cases from the queue (same as woundsim-worker)",
+        description="Claim cases from the queue (DATABASE_URL or the SQLite file in the data folder) and run them.")
+    add_worker_arguments(worker)
+    worker.set_defaults(func=run_worker)
+
+
+def run_serve(args: argparse.Namespace) -> int:
+    configure_logging()
+    from app.settings import Settings, SettingsError
+    try:
+        settings = Settings.from_env(data_dir=args.data_dir)
+    except SettingsError as exc:
+        print(f"woundsim serve: {exc}", file=sys.stderr)
+        return 2
+    if not is_loopback(args.host) and not settings.auth_enabled:
+        print(f"woundsim serve: refusing to bind {args.host}: without WOUNDSIM_TOKENS the service has no "
+              "authentication and binds to 127.0.0.1 only. Set WOUNDSIM_TOKENS=name:token,... to serve on a network.",
+              file=sys.stderr)
+        return 2
+    import uvicorn
+
+    from app.main import create_app
+    app = create_app(settings)           # migrates the database before any worker starts
+    worker = None
+    if args.workers > 0:
+        env = {**os.environ, "WOUNDSIM_DATA_DIR": str(settings.data_dir), "DATABASE_URL": settings.database_url}
+        worker = subprocess.Popen(
+            [sys.executable, "-m", "worker", "--processes", str(args.workers), "--data-dir", str(settings.data_dir),
+             "--parent-pid", str(os.getpid())],
+            env=env, start_new_session=True)   # Ctrl-C reaches serve only; serve stops the worker once
+    print(f"woundsim: API on http://{args.host}:{args.port} (docs /docs), {args.workers} local solver process(es), "
+          f"data in {settings.data_dir}", file=sys.stderr, flush=True)
+    try:
+        uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level, timeout_graceful_shutdown=5)
+    finally:
+        if worker is not None and worker.poll() is None:
+            worker.send_signal(signal.SIGTERM)
+            try:
+                worker.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                worker.kill()
+                worker.wait()
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="woundsim", description="woundsim service commands")
+    add_service_commands(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,117 @@
+"""The solver process: one per case, started with the `spawn` method by the worker's slot.
+
+It imports the solver (and so numba) — the supervising worker and the API never do. It talks to its
+slot through a one-way pipe of messages:
+
+    ("progress", {...})                 a progress dict of the solver (throttled here)
+    ("ok", summary | None)              run finished; summary.json is in out_dir
+    ("case", message)                   solver.errors.CaseError: the case itself failed
+    ("cancelled", message)              solver.errors.Cancelled after should_cancel() said so
+    ("system", message, traceback)      anything else; the traceback is for the worker's log only
+
+If the slot's process dies (SIGKILL), the pipe breaks or the parent pid changes; the next progress
+or cancel check then ends this process at once, so an orphan never keeps computing a case that
+another worker has taken over.
+"""
+from __future__ import annotations
+
+import importlib
+import math
+import os
+import signal
+import time
+import traceback
+from pathlib import Path
+from typing import Any, Callable
+
+PROGRESS_MIN_INTERVAL_S = 0.25
+EXIT_ORPHANED = 3
+
+
+def load_executor(spec: str) -> Callable[..., Any]:
+    """`"package.module:function"` → the function."""
+    module_name, _, attr = spec.partition(":")
+    if not module_name or not attr:
+        raise ValueError(f"executor {spec!r} must be 'module:function'")
+    fn = importlib.import_module(module_name)
+    for part in attr.split("."):
+        fn = getattr(fn, part)
+    if not callable(fn):
+        raise TypeError(f"executor {spec!r} is not callable")
+    return fn
+
+
+def _plain(value: Any) -> Any:
+    """Progress values as JSON scalars (numpy numbers → float/int; NaN/inf → None)."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, int):
+        return value
+    try:
+        f = float(value)
+    except (TypeError, ValueError):
+        return str(value)[:200]
+    return f if math.isfinite(f) else None
+
+
+def solver_process(job_id: str, inputs: dict, out_dir: str, executor: str, threads: int,
+                   conn, cancel_event, parent_pid: int) -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)          # the supervisor decides when to stop us
+    for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
+        os.environ[var] = str(threads)                     # before numba/numpy are imported
+
+    def orphaned() -> bool:
+        return os.getppid() != parent_pid
+
+    def send(msg) -> None:
+        try:
+            conn.send(msg)
+        except (BrokenPipeError, ConnectionResetError, EOFError, OSError):
+            os._exit(EXIT_ORPHANED)
+
+    last_sent = [0.0]
+
+    def progress(info: dict) -> None:
+        if orphaned():
+            os._exit(EXIT_ORPHANED)
+        now = time.monotonic()
+        fraction = info.get("fraction") if isinstance(info, dict) else None
+        if now - last_sent[0] < PROGRESS_MIN_INTERVAL_S and not (fraction is not None and fraction >= 1.0):
+            return
+        last_sent[0] = now
+        send(("progress", {str(k): _plain(v) for k, v in dict(info).items()}))
+
+    def should_cancel() -> bool:
+        if orphaned():
+            os._exit(EXIT_ORPHANED)
+        return cancel_event.is_set()
+
+    try:
+        from solver.errors import Cancelled, CaseError
+    except Exception:  # pragma: no cover - the solver package is part of the install
+        send(("system", "the solver package cannot be imported", traceback.format_exc()))
+        return
+    try:
+        from pydantic import ValidationError
+        from solver.scene import Scene, describe_validation_error
+        try:
+            scene = Scene.model_validate(inputs)
+        except ValidationError as exc:
+            fields = "; ".join(f"{e['field']}: {e['message']}" for e in describe_validation_error(exc))
+            raise CaseError(f"the stored scene no longer validates: {fields}") from None
+        fn = load_executor(executor)
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        summary = fn(scene, out, progress, should_cancel, threads)
+        send(("ok", summary if isinstance(summary, dict) else None))
+    except Cancelled as exc:
+        send(("cancelled", str(exc) or "cancelled on request"))
+    except CaseError as exc:
+        send(("case", str(exc) or "the case could not be simulated"))
+    except BaseException as exc:  # noqa: BLE001 - everything else is a system failure
+        send(("system", type(exc).__name__, traceback.format_exc()))
+    finally:
+        try:
+            conn.close()
+        except OSError:
+            pass

@@ -1,0 +1,5 @@
+import sys
+
+from woundsim.cli import main
+
+sys.exit(main())
