@@ -82,11 +82,15 @@ def invalid(errors: list[dict], detail: str | None = None, status: int = 422) ->
     return Problem(status, "invalid request", detail or f"invalid value in: {fields}", type=T_INVALID, errors=errors)
 
 
+def _render(request: Request, exc: Problem) -> JSONResponse:
+    return problem_response(request, exc.status, exc.title, exc.detail, type=exc.type, errors=exc.errors,
+                            headers=exc.headers, **exc.extra)
+
+
 def install(app: FastAPI) -> None:
     @app.exception_handler(Problem)
     async def _problem(request: Request, exc: Problem):
-        return problem_response(request, exc.status, exc.title, exc.detail, type=exc.type, errors=exc.errors,
-                                headers=exc.headers, **exc.extra)
+        return _render(request, exc)
 
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError):
@@ -94,17 +98,11 @@ def install(app: FastAPI) -> None:
         if any(e.get("type") == "json_invalid" for e in raw):
             return problem_response(request, 400, "malformed JSON", "the request body is not valid JSON",
                                     type=T_INVALID, errors=field_errors(raw))
-        errors = field_errors(raw)
-        fields = ", ".join(dict.fromkeys(e["field"] for e in errors))
-        return problem_response(request, 422, "invalid request", f"invalid value in: {fields}", type=T_INVALID,
-                                errors=errors)
+        return _render(request, invalid(field_errors(raw)))
 
     @app.exception_handler(ValidationError)
     async def _model_validation(request: Request, exc: ValidationError):
-        errors = describe_validation_error(exc)
-        fields = ", ".join(dict.fromkeys(e["field"] for e in errors))
-        return problem_response(request, 422, "invalid request", f"invalid value in: {fields}", type=T_INVALID,
-                                errors=errors)
+        return _render(request, invalid(describe_validation_error(exc)))
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException):

@@ -16,6 +16,7 @@ from solver.reference.materials import Material
 
 X_DOF, Y_DOF, Z_DOF = 1, 2, 4
 ALL_DOFS = X_DOF | Y_DOF | Z_DOF
+RIGID_NODE = 8          # the node belongs to a rigid body: the rigid-body update moves it
 
 
 class ModelError(ValueError):

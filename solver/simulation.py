@@ -17,10 +17,13 @@ from typing import Callable
 import numpy as np
 
 from solver.errors import Cancelled, CaseError
-from solver.kernels.cycle import STATUS_DT_COLLAPSE, STATUS_NONFINITE, STATUS_OK, energy_sums, run_cycles
+from solver.kernels.cycle import (CONTACT_DT, KINETIC_NOW, MAX_PENETRATION, N_WORK, STATUS_DT_COLLAPSE,
+                                  STATUS_NONFINITE, STATUS_OK, WORK_CONTACT, WORK_EXTERNAL, WORK_WALL,
+                                  energy_sums, run_cycles)
 from solver.kernels.element_pass import CHUNK
 from solver.kernels.node_pass import N_SUMS, NODE_CHUNK
-from solver.model import Model
+from solver.contact.penalty import N_PAIR_COLUMNS
+from solver.model import RIGID_NODE, Model
 
 
 @dataclass
@@ -43,6 +46,50 @@ class EnergyAudit:
         return asdict(self)
 
 
+def _contact_arguments(model: Model, contact):
+    """(tuple of contact arrays, parameter row) for the compiled loop; empty stand-ins when the
+    model has no contact (the loop is compiled once for both)."""
+    i32 = lambda n=0: np.zeros(n, np.int32)       # noqa: E731
+    i64 = lambda n=0: np.zeros(n, np.int64)       # noqa: E731
+    params = np.zeros(8)
+    if contact is None:
+        empty_grid = (np.zeros(3), 1.0, np.ones(3, np.int64), np.zeros(2, np.int64), i64())
+        arrays = (np.zeros((0, 4), np.int32), i32(), i32(), *empty_grid, *empty_grid, i64(), i64(),
+                  i64(), np.zeros(model.n_nodes, np.uint8), np.zeros((0, 3)), i64(), np.zeros(0), i64(),
+                  np.zeros(3), np.zeros(3, np.int64), i64(1), i64(), i64(1),
+                  np.zeros((0, N_PAIR_COLUMNS)), np.zeros(0), np.zeros(0, np.uint8))
+        return arrays, params, 0
+    faces = contact.faces
+    capacity = min(faces.n_faces, model.n_nodes, 500_000) + 4096
+    grid_cells = 2_000_000
+    arrays = (faces.nodes, faces.owner, faces.other, *contact.target_face_grid.arrays(),
+              *contact.target_node_grid.arrays(), contact.projectile_faces, contact.projectile_nodes,
+              np.zeros(model.n_nodes, np.int64), np.zeros(model.n_nodes, np.uint8), np.zeros((model.n_nodes, 3)),
+              np.zeros(capacity, np.int64), np.zeros(capacity), np.zeros(capacity, np.int64),
+              np.zeros(3), np.zeros(3, np.int64), np.zeros(grid_cells + 1, np.int64),
+              np.zeros(8 * capacity, np.int64), np.zeros(grid_cells + 1, np.int64),
+              np.zeros((capacity, N_PAIR_COLUMNS)), np.zeros(model.n_nodes),
+              ((model.constrained & RIGID_NODE) != 0).astype(np.uint8))
+    from solver.kernels.cycle import (C_ALPHA, C_FRICTION, C_MARGIN, C_MIN_SIZE, C_RADIUS, C_RIGID,
+                                      C_STEP_FRACTION)
+    params[C_MARGIN] = contact.margin
+    params[C_ALPHA] = contact.alpha
+    params[C_FRICTION] = contact.friction
+    params[C_STEP_FRACTION] = contact.step_fraction
+    params[C_MIN_SIZE] = contact.min_target_size
+    params[C_RADIUS] = contact.projectile_radius
+    params[C_RIGID] = 1.0 if bool((faces.owner[contact.projectile_faces] == -2).all()) else 0.0
+    vmax = float(np.abs(model.v[contact.projectile_nodes]).max()) if len(contact.projectile_nodes) else 0.0
+    params[7] = contact.step_fraction * contact.min_target_size / vmax if vmax > 0 else 1e300
+    return arrays, params, 0
+
+
+def _rigid_arguments(rigid):
+    if rigid is None:
+        return (np.zeros(25), np.eye(3), np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros(6))
+    return (rigid.state, rigid.inv_inertia, rigid.offsets, rigid.nodes, rigid.dof_mask)
+
+
 class WatchdogError(CaseError):
     """The run was stopped because it went numerically wrong; the message says what and where."""
 
@@ -55,9 +102,13 @@ class Simulation:
     balance error exceeds it (None: never)."""
 
     def __init__(self, model: Model, *, dt_floor_fraction: float = 0.01, dt_cap: float = 1e-3,
-                 max_energy_error: float | None = 0.25):
+                 max_energy_error: float | None = 0.25, contact=None, rigid=None):
         self.model = model
         m = model
+        self.contact = contact
+        self.rigid = rigid
+        self._contact_args = _contact_arguments(model, contact)
+        self._rigid_args = _rigid_arguments(rigid)
         self.time = 0.0
         self.dt = 0.0
         self.steps = 0
@@ -67,8 +118,10 @@ class Simulation:
         self.max_energy_error = max_energy_error
         self.dt_element = -1
         self.eroded_count = 0
-        self.contact_energy = 0.0
-        self.work_totals = np.zeros(3)
+        self.work_totals = np.zeros(N_WORK)
+        self.work_totals[CONTACT_DT] = self._contact_args[1][7] if contact is not None else 1e300
+        self._contact_count = np.zeros(1, np.int64)
+        self._contact_stats = np.zeros(4)
         self.chunk_dt = np.zeros(math.ceil(m.n_elements / CHUNK))
         self.chunk_dt_element = np.zeros(self.chunk_dt.shape[0], dtype=np.int64)
         self.chunk_died = np.zeros(self.chunk_dt.shape[0], dtype=np.int64)
@@ -88,7 +141,9 @@ class Simulation:
             m.conn, m.material, m.mat_params, m.vol0, m.vol, m.dev_stress, m.pressure, m.plastic_strain,
             m.energy, m.temperature, m.alive, m.bulk_visc_energy, m.hourglass_energy, m.element_forces,
             m.hourglass_coef, m.q_quadratic, m.q_linear, wall_on, 0.0 if m.wall_z is None else m.wall_z,
-            self.chunk_dt, self.chunk_dt_element, self.chunk_died, self.chunk_sums, self.work_totals)
+            self.chunk_dt, self.chunk_dt_element, self.chunk_died, self.chunk_sums, self.work_totals,
+            self.contact is not None, *self._contact_args[:2], self._contact_count, self._contact_stats,
+            self.rigid is not None, self._rigid_args)
         self.wall_seconds += wallclock.perf_counter() - started
         self.time, self.dt, self.steps = time, dt, self.steps + steps
         self.dt_element = element
@@ -104,6 +159,8 @@ class Simulation:
             raise WatchdogError(f"non-finite velocity or time step at t = {time * 1e3:.4f} ms, step {self.steps} "
                                 f"(last time-step element {self._element_label(element)})")
         assert status == STATUS_OK
+        if self.contact is not None and self._contact_stats[3] > 0:
+            raise RuntimeError("contact search buffers overflowed: too many faces near the projectile")
 
     def _element_label(self, element: int) -> str:
         m = self.model
@@ -151,12 +208,18 @@ class Simulation:
         m = self.model
         internal, eroded, viscous, hourglass, free_kinetic = energy_sums(
             m.vol0, m.energy, m.alive, m.bulk_visc_energy, m.hourglass_energy, m.conn, m.mass, m.v)
-        kinetic = float(self.work_totals[2])
-        external = float(self.work_totals[0] + self.work_totals[1])
-        now = kinetic + internal + hourglass + viscous + self.contact_energy
+        kinetic = float(self.work_totals[KINETIC_NOW])
+        external = float(self.work_totals[WORK_EXTERNAL] + self.work_totals[WORK_WALL])
+        contact = -float(self.work_totals[WORK_CONTACT])
+        now = kinetic + internal + hourglass + viscous + contact
         if record_initial or self.initial_energy is None:
             self.initial_energy = now - external
         reference = self.initial_energy + external
         error = (now + eroded) / reference - 1.0 if reference != 0.0 else 0.0
-        return EnergyAudit(self.time, kinetic, internal, hourglass, viscous, self.contact_energy, eroded,
+        return EnergyAudit(self.time, kinetic, internal, hourglass, viscous, contact, eroded,
                            free_kinetic, external, error)
+
+    @property
+    def max_penetration_ratio(self) -> float:
+        """Worst depth of a projectile node inside live gelatin, over the face size, so far."""
+        return float(self.work_totals[MAX_PENETRATION])

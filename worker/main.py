@@ -42,6 +42,14 @@ KILL_GRACE_S = 5.0                  # SIGTERM → SIGKILL for a solver process t
 CANCEL_GRACE_S = 30.0               # a cancelled solver gets this long to reach its next chunk
 
 
+def _percent(fraction) -> int:
+    try:
+        f = float(fraction)
+    except (TypeError, ValueError):
+        return 0
+    return round(100 * f) if f == f else 0
+
+
 def retry_delay_s(attempts: int) -> float:
     """Back-off before a case that failed for system reasons is started again."""
     return min(300.0, 2.0 ** attempts)
@@ -173,7 +181,7 @@ class Worker:
                 self.stopping.wait(min(30.0, poll * 2 ** min(failures, 5)))
                 continue
             if claim is None:
-                if self.exit_when_idle:
+                if self.exit_when_idle and not self._waiting_jobs():
                     with self._lock:
                         self.idle_slots.add(slot)
                         if len(self.idle_slots) == self.processes:
@@ -187,6 +195,13 @@ class Worker:
                 self._run_case(slot, claim)
             except Exception:
                 log.exception("slot %d: unexpected error supervising job %s", slot, claim.job_id)
+
+    def _waiting_jobs(self) -> int:
+        """Queued jobs not claimable yet (a retry in its back-off): --exit-when-idle waits for them."""
+        try:
+            return queue.list_jobs(self.engine, None, ["accepted"], limit=1)[1]
+        except SQLAlchemyError:
+            return 1
 
     def _run_case(self, slot: int, claim: queue.Claim) -> None:
         settings = self.settings
@@ -205,11 +220,26 @@ class Worker:
         proc.start()
         send.close()
 
+        try:
+            outcome, lease_lost, released = self._supervise(slot, claim, proc, recv, cancel_event)
+        except Exception:                  # a bug here must not leave a solver running unsupervised
+            log.exception("slot %d: error supervising job %s; stopping its solver", slot, job_id)
+            self._stop_process(proc)
+            outcome, lease_lost, released = ("system", "SupervisorError", "see the log above"), False, False
+        proc.join(KILL_GRACE_S)
+        if proc.is_alive():
+            self._stop_process(proc)
+        recv.close()
+        self._settle(slot, claim, out_dir, rel_dir, proc.exitcode, outcome, lease_lost, released)
+
+    def _supervise(self, slot: int, claim: queue.Claim, proc, recv, cancel_event):
+        """Relay progress, renew the lease, pass on cancellation, until the solver process ends.
+        Returns (outcome message or None, lease lost, released on shutdown)."""
+        settings, job_id = self.settings, claim.job_id
         hb_interval = max(0.2, settings.lease_s / 3)
         last_hb = last_write = time.monotonic()
         pending: dict | None = None
         outcome: tuple | None = None
-        lease_lost = released = False
         cancel_deadline = exit_deadline = float("inf")
         eof = False
         while True:
@@ -228,26 +258,26 @@ class Worker:
                 proc.join(0.2)
             now = time.monotonic()
             if eof and not proc.is_alive():
-                break
+                return outcome, False, False
             if now > exit_deadline:          # reported its outcome but does not exit
                 self._stop_process(proc)
-                break
+                return outcome, False, False
             due_progress = pending is not None and now - last_write >= PROGRESS_WRITE_INTERVAL_S
             if due_progress or now - last_hb >= hb_interval:
                 try:
                     if pending is not None:
                         hb = queue.heartbeat(self.engine, job_id, claim.token, settings.lease_s,
-                                             progress=round(100 * float(pending.get("fraction") or 0.0)),
-                                             info=pending, message=pending.get("message"))
+                                             progress=_percent(pending.get("fraction")), info=pending,
+                                             message=None if pending.get("message") is None
+                                             else str(pending["message"]))
                         pending, last_write = None, now
                     else:
                         hb = queue.heartbeat(self.engine, job_id, claim.token, settings.lease_s)
                     last_hb = now
                     if not hb.held:
                         log.warning("slot %d: lease on job %s lost; stopping its solver", slot, job_id)
-                        lease_lost = True
                         self._stop_process(proc)
-                        break
+                        return outcome, True, False
                     if hb.cancel_requested and not cancel_event.is_set():
                         log.info("slot %d: job %s cancelled; asking the solver to stop", slot, job_id)
                         cancel_event.set()
@@ -258,18 +288,11 @@ class Worker:
             if now > cancel_deadline and proc.is_alive():
                 log.warning("slot %d: solver of job %s did not stop after cancel; killing it", slot, job_id)
                 self._stop_process(proc)
-                outcome = ("cancelled", "cancelled (solver stopped by force)")
-                break
+                return ("cancelled", "cancelled (solver stopped by force)"), False, False
             if outcome is None and (self.abort.is_set() or (self.stopping.is_set() and now > self.stop_deadline)):
                 log.info("slot %d: worker stopping; releasing job %s", slot, job_id)
                 self._stop_process(proc)
-                released = True
-                break
-        proc.join(KILL_GRACE_S)
-        if proc.is_alive():
-            self._stop_process(proc)
-        recv.close()
-        self._settle(slot, claim, out_dir, rel_dir, proc.exitcode, outcome, lease_lost, released)
+                return None, False, True
 
     def _stop_process(self, proc) -> None:
         if not proc.is_alive():
@@ -338,7 +361,8 @@ def add_worker_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--data-dir", default=None, help="data folder (default WOUNDSIM_DATA_DIR or ./data)")
     p.add_argument("--grace-s", type=float, default=8.0,
                    help="on SIGTERM, how long running cases may take to finish before their lease is released")
-    p.add_argument("--exit-when-idle", action="store_true", help="stop once the queue has nothing to claim")
+    p.add_argument("--exit-when-idle", action="store_true",
+                   help="stop once no case is queued (cases waiting for a retry count as queued)")
     p.add_argument("--parent-pid", type=int, default=None, help=argparse.SUPPRESS)
 
 
@@ -354,10 +378,14 @@ def run_worker(args: argparse.Namespace) -> int:
                   exit_when_idle=args.exit_when_idle, parent_pid=args.parent_pid).run()
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="woundsim-worker", description=__doc__.split("\n\n")[0])
     add_worker_arguments(p)
-    return run_worker(p.parse_args(argv))
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_worker(build_parser().parse_args(argv))
 
 
 if __name__ == "__main__":

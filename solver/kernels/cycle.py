@@ -10,8 +10,16 @@ pass, dt = safety * min_e dt_e (safety 0.9 by default).
 import numpy as np
 import numba
 
+from solver.contact.step import contact_step, contact_work
 from solver.kernels.element_pass import element_pass
 from solver.kernels.node_pass import N_SUMS, SUM_EXTERNAL_WORK, SUM_KINETIC, SUM_NONFINITE, SUM_WALL_WORK, node_pass
+from solver.rigid.body import rigid_update
+
+# work_totals slots
+WORK_EXTERNAL, WORK_WALL, KINETIC_NOW, WORK_CONTACT, CONTACT_DT, MAX_PENETRATION = 0, 1, 2, 3, 4, 5
+N_WORK = 6
+# contact_params slots
+C_MARGIN, C_ALPHA, C_FRICTION, C_STEP_FRACTION, C_MIN_SIZE, C_RADIUS, C_RIGID = 0, 1, 2, 3, 4, 5, 6
 
 STATUS_OK = 0
 STATUS_DT_COLLAPSE = 1
@@ -25,10 +33,16 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
                conn, material, mat_params, vol0, vol, dev_stress, pressure, plastic_strain, energy,
                temperature, alive, bulk_visc_energy, hourglass_energy, element_forces,
                hourglass_coef, q_quadratic, q_linear, wall_on, wall_z,
-               chunk_dt, chunk_dt_element, chunk_died, chunk_sums, work_totals):
+               chunk_dt, chunk_dt_element, chunk_died, chunk_sums, work_totals,
+               contact_on, contact, contact_params, contact_count, contact_stats,
+               rigid_on, rigid):
     """Advance until max_steps cycles are done or time reaches t_end.
 
-    work_totals (3,) accumulates (external work, wall work, kinetic energy at the last cycle).
+    work_totals (N_WORK,) accumulates external work, wall work, contact work; holds the kinetic
+    energy of the last cycle, the contact time-step limit and the worst penetration seen.
+    contact: tuple of the contact arrays (solver.simulation builds it), contact_count[0] the
+    number of nodes carrying contact forces; rigid: (state, inverse inertia, offsets, nodes,
+    dof mask) of a rigid projectile.
     Returns (time, dt_old, steps, status, element, died): status STATUS_*; element is the
     element setting the time step (or at fault); died counts elements eroded in these cycles.
     """
@@ -51,22 +65,50 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
             dt_new = dt_cap            # no live element left (free flight)
         else:
             dt_new = min(safety * dt_min, dt_cap)
+        if contact_on:
+            dt_new = min(dt_new, work_totals[CONTACT_DT])
         if not (dt_new < 1e300):
             return time, dt_old, steps, STATUS_NONFINITE, dt_element, died
         if dt_new < dt_floor:
             return time, dt_old, steps, STATUS_DT_COLLAPSE, dt_element, died
-        if time + dt_new > t_end:
-            dt_new = max(t_end - time, 1e-3 * dt_new)
+        # no shortened last step to land on t_end: a sudden small step would scale the penalty
+        # contact stiffness (m / dt^2) up by orders of magnitude; the loop may overshoot t_end
+        # by less than one step instead
+        if contact_on:
+            (face_nodes, face_owner, face_other, tf_origin, tf_cell, tf_dims, tf_ptr, tf_ids,
+             tn_origin, tn_cell, tn_dims, tn_ptr, tn_ids, projectile_faces, projectile_nodes,
+             touched, touched_flag, v_old, masters, signs, slaves, g_origin, g_dims, g_ptr, g_ids, g_fill,
+             pairs, node_stiffness, rigid_flag) = contact
+            n_touched, dt_limit = contact_step(
+                x, v, mass, alive, face_nodes, face_owner, face_other,
+                tf_origin, tf_cell, tf_dims, tf_ptr, tf_ids, tn_origin, tn_cell, tn_dims, tn_ptr, tn_ids,
+                projectile_faces, projectile_nodes, contact_params[C_RIGID] > 0.0, contact_params[C_RADIUS],
+                contact_params[C_MARGIN], contact_params[C_ALPHA], contact_params[C_FRICTION], dt_new,
+                contact_params[C_STEP_FRACTION], contact_params[C_MIN_SIZE],
+                external_force, touched, touched_flag, contact_count[0], v_old,
+                masters, signs, slaves, g_origin, g_dims, g_ptr, g_ids, g_fill, contact_stats,
+                pairs, node_stiffness, rigid_flag)
+            contact_count[0] = n_touched
+            work_totals[CONTACT_DT] = dt_limit
+            work_totals[MAX_PENETRATION] = max(work_totals[MAX_PENETRATION], contact_stats[1])
         node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots, external_force,
                   dt_old, dt_new, wall_on, wall_z, chunk_sums)
-        kinetic = 0.0
+        rigid_kinetic = 0.0
+        if rigid_on:
+            state, inv_inertia, offsets, rigid_nodes, dof_mask = rigid
+            rigid_kinetic = rigid_update(state, inv_inertia, offsets, rigid_nodes, dof_mask, x, v,
+                                         external_force, dt_old, dt_new)
+        if contact_on:
+            work_totals[WORK_CONTACT] += contact_work(touched, contact_count[0], external_force, v, v_old,
+                                                      0.5 * (dt_old + dt_new))
+        kinetic = rigid_kinetic
         nonfinite = 0.0
         for c in range(chunk_sums.shape[0]):
             kinetic += chunk_sums[c, SUM_KINETIC]
-            work_totals[0] += chunk_sums[c, SUM_EXTERNAL_WORK]
-            work_totals[1] += chunk_sums[c, SUM_WALL_WORK]
+            work_totals[WORK_EXTERNAL] += chunk_sums[c, SUM_EXTERNAL_WORK]
+            work_totals[WORK_WALL] += chunk_sums[c, SUM_WALL_WORK]
             nonfinite += chunk_sums[c, SUM_NONFINITE]
-        work_totals[2] = kinetic
+        work_totals[KINETIC_NOW] = kinetic
         time += dt_new
         dt_old = dt_new
         steps += 1

@@ -146,13 +146,14 @@ def element_pass(x, v, conn, material, mp, vol0, vol, dev_stress, pressure, plas
             txy = rxy + G2dt * Dxy; tyz = ryz + G2dt * Dyz; tzx = rzx + G2dt * Dzx
             j2 = txx * txx + tyy * tyy + tzz * tzz + 2.0 * (txy * txy + tyz * tyz + tzx * tzx)
             seq = np.sqrt(1.5 * j2)
-            strain_rate = np.sqrt((2.0 / 3.0) * (exx * exx + eyy * eyy + ezz * ezz
-                                                 + 2.0 * (Dxy * Dxy + Dyz * Dyz + Dzx * Dzx)))
+            strain_rate_squared = (2.0 / 3.0) * (exx * exx + eyy * eyy + ezz * ezz
+                                                 + 2.0 * (Dxy * Dxy + Dyz * Dyz + Dzx * Dzx))
             scale = 1.0
             d_plastic = 0.0
             flow = 0.0
             if seq > 0.0:
-                scale, d_plastic, flow = radial_return(mp, mi, seq, plastic_strain[e], strain_rate, temperature[e])
+                scale, d_plastic, flow = radial_return(mp, mi, seq, plastic_strain[e], strain_rate_squared,
+                                                         temperature[e])
             txx *= scale; tyy *= scale; tzz *= scale; txy *= scale; tyz *= scale; tzx *= scale
             ep_new = plastic_strain[e] + d_plastic
             relative_density = vol0[e] * inv_volume
@@ -216,12 +217,15 @@ def element_pass(x, v, conn, material, mp, vol0, vol, dev_stress, pressure, plas
             T10 = T01; T21 = T12; T20 = T02
             if factor >= 1.0 and hourglass_coef > 0.0:
                 # FB viscous hourglass, Radioss shvis3: c = h/4 rho c V^(2/3); off for failing elements.
-                # its force is -hg_node + hg_tensor b / V (hex8.viscous_hourglass): T = sigma - hg_tensor / V
+                # its force is -hg_node + hg_tensor b / V (hex8.viscous_hourglass), so the tensor part
+                # joins the stress: T = sigma - hg_tensor / V
                 coefficient = 0.25 * hourglass_coef * rho * c * np.cbrt(volume * volume)
                 hourglass_energy[e] += viscous_hourglass(xe, ve, L, coefficient, hg_tensor, hg_node) * dt_old
-                T00 -= hg_tensor[0, 0] * inv_volume; T01 -= hg_tensor[0, 1] * inv_volume; T02 -= hg_tensor[0, 2] * inv_volume
-                T10 -= hg_tensor[1, 0] * inv_volume; T11 -= hg_tensor[1, 1] * inv_volume; T12 -= hg_tensor[1, 2] * inv_volume
-                T20 -= hg_tensor[2, 0] * inv_volume; T21 -= hg_tensor[2, 1] * inv_volume; T22 -= hg_tensor[2, 2] * inv_volume
+                T00 -= hg_tensor[0, 0] * inv_volume; T01 -= hg_tensor[0, 1] * inv_volume
+                T02 -= hg_tensor[0, 2] * inv_volume; T10 -= hg_tensor[1, 0] * inv_volume
+                T11 -= hg_tensor[1, 1] * inv_volume; T12 -= hg_tensor[1, 2] * inv_volume
+                T20 -= hg_tensor[2, 0] * inv_volume; T21 -= hg_tensor[2, 1] * inv_volume
+                T22 -= hg_tensor[2, 2] * inv_volume
             else:
                 for a in range(8):
                     hg_node[0, a] = 0.0; hg_node[1, a] = 0.0; hg_node[2, a] = 0.0

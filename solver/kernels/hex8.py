@@ -12,7 +12,8 @@ import numba
 
 from solver.kernels.scratch import stack_array_3x3, stack_array_3x8
 
-# FB hourglass base vectors h_1..h_4 (the non-linear modes of the trilinear element).
+# FB hourglass base vectors h_1..h_4 (the non-linear modes of the trilinear element). The kernels
+# use them through _mode_dots and _spread_modes, written out from this table (the tests check them).
 HOURGLASS_BASE = np.array([
     [1, 1, -1, -1, -1, -1, 1, 1],
     [1, -1, -1, 1, -1, 1, 1, -1],
@@ -37,8 +38,9 @@ def volume_gradients(xe, b):
     (y, z) -> (z, x) -> (x, y). Node a's six nodes (0-based) are
         0: 1 2 3 4 5 7   1: 2 3 0 5 6 4   2: 3 0 1 6 7 5   3: 0 1 2 7 4 6
         4: 7 6 5 0 3 1   5: 4 7 6 1 0 2   6: 5 4 7 2 1 3   7: 6 5 4 3 2 0
-    The 24 lines are written out with constant indices (generated from that table) so that the
-    coordinates stay in registers; a table-driven loop measured 1.x slower.
+    The 24 lines are written out with constant indices (printed from that table by a one-off
+    loop) so that LLVM sees constant offsets and keeps the coordinates in registers; the
+    table-driven loop it replaces read the permutation from memory for every term.
     tests/unit/test_kernel_hex8.py checks them against the table form and a 2x2x2 Gauss integral.
     """
     b[0, 0] = _fb(xe[1, 1], xe[1, 2], xe[1, 3], xe[1, 4], xe[1, 5], xe[1, 7],
@@ -138,6 +140,23 @@ def _spread_modes(g, i, q0, q1, q2, q3):
 
 
 @numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+def _mode_row(ve, i, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32):
+    """Velocity row i of viscous_hourglass: q_mi, then P[i, :] and g[i, :]; returns sum_m q_mi^2."""
+    h0, h1, h2, h3 = _mode_dots(ve, i)
+    Li0 = L[i, 0]; Li1 = L[i, 1]; Li2 = L[i, 2]
+    q0 = h0 - (X00 * Li0 + X01 * Li1 + X02 * Li2)
+    q1 = h1 - (X10 * Li0 + X11 * Li1 + X12 * Li2)
+    q2 = h2 - (X20 * Li0 + X21 * Li1 + X22 * Li2)
+    q3 = h3 - (X30 * Li0 + X31 * Li1 + X32 * Li2)
+    c0 = coefficient * q0; c1 = coefficient * q1; c2 = coefficient * q2; c3 = coefficient * q3
+    P[i, 0] = c0 * X00 + c1 * X10 + c2 * X20 + c3 * X30
+    P[i, 1] = c0 * X01 + c1 * X11 + c2 * X21 + c3 * X31
+    P[i, 2] = c0 * X02 + c1 * X12 + c2 * X22 + c3 * X32
+    _spread_modes(g, i, c0, c1, c2, c3)
+    return q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3
+
+
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
 def viscous_hourglass(xe, ve, L, coefficient, P, g):
     """Flanagan-Belytschko viscous hourglass (FB 1981 eq. 3.19-3.21) without forming gamma.
 
@@ -153,20 +172,10 @@ def viscous_hourglass(xe, ve, L, coefficient, P, g):
     X00, X10, X20, X30 = _mode_dots(xe, 0)
     X01, X11, X21, X31 = _mode_dots(xe, 1)
     X02, X12, X22, X32 = _mode_dots(xe, 2)
-    power = 0.0
-    for i in range(3):
-        h0, h1, h2, h3 = _mode_dots(ve, i)
-        Li0 = L[i, 0]; Li1 = L[i, 1]; Li2 = L[i, 2]
-        q0 = h0 - (X00 * Li0 + X01 * Li1 + X02 * Li2)
-        q1 = h1 - (X10 * Li0 + X11 * Li1 + X12 * Li2)
-        q2 = h2 - (X20 * Li0 + X21 * Li1 + X22 * Li2)
-        q3 = h3 - (X30 * Li0 + X31 * Li1 + X32 * Li2)
-        power += q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3
-        q0 *= coefficient; q1 *= coefficient; q2 *= coefficient; q3 *= coefficient
-        P[i, 0] = q0 * X00 + q1 * X10 + q2 * X20 + q3 * X30
-        P[i, 1] = q0 * X01 + q1 * X11 + q2 * X21 + q3 * X31
-        P[i, 2] = q0 * X02 + q1 * X12 + q2 * X22 + q3 * X32
-        _spread_modes(g, i, q0, q1, q2, q3)
+    # one row i of velocities at a time, with constant i (keeps every index a constant)
+    power = (_mode_row(ve, 0, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32)
+             + _mode_row(ve, 1, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32)
+             + _mode_row(ve, 2, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32))
     return coefficient * power
 
 

@@ -13,18 +13,21 @@ Reductions go into per-chunk slots of fixed size, so sums do not depend on the t
 import numba
 from numba import prange
 
-from solver.kernels.hex8 import FASTMATH
-
 NODE_CHUNK = 2048
+# No 'reassoc': with it LLVM vectorises the short, variable-length slot sum below with AVX-512
+# gathers, which made this pass ~4x slower (89 vs 17-21 ns per element for the sum alone, Zen 4).
+# The node pass is pure memory traffic; reassociation buys nothing here.
+NODE_FASTMATH = {"nsz", "arcp", "contract", "afn"}
 # per-chunk sums written by node_pass
 SUM_KINETIC, SUM_EXTERNAL_WORK, SUM_WALL_WORK, SUM_NONFINITE = 0, 1, 2, 3
 N_SUMS = 4
 
 
-@numba.njit(parallel=True, fastmath=FASTMATH, cache=True)
+@numba.njit(parallel=True, fastmath=NODE_FASTMATH, cache=True)
 def node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots, external_force,
               dt_old, dt_new, wall_on, wall_z, chunk_sums):
-    """Advance velocities and positions. constrained (nn,) uint8: bit i set = DOF i prescribed.
+    """Advance velocities and positions. constrained (nn,) uint8: bit i set = DOF i prescribed;
+    bit 3 (value 8): the node belongs to a rigid body and is skipped here.
 
     chunk_sums[c] = (kinetic energy at t_n, external work of constraints over the step,
     wall work over the step, count of non-finite velocities)."""
@@ -43,13 +46,15 @@ def node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_
                 fx += element_forces_flat[slot, 0]
                 fy += element_forces_flat[slot, 1]
                 fz += element_forces_flat[slot, 2]
+            bits = constrained[n]
+            if bits & 8:
+                continue            # a rigid body's node: moved by the rigid-body update
             m = mass[n]
             inv_m = 1.0 / m
             vx0 = v[n, 0]; vy0 = v[n, 1]; vz0 = v[n, 2]
             vx = vx0 + dt_half_sum * fx * inv_m
             vy = vy0 + dt_half_sum * fy * inv_m
             vz = vz0 + dt_half_sum * fz * inv_m
-            bits = constrained[n]
             if bits != 0:
                 # the reaction R = -f keeps the prescribed velocity; its work R v dt
                 if bits & 1:

@@ -32,8 +32,10 @@ import h5py
 import numpy as np
 
 VTK_HEXAHEDRON = 12
-REQUIRED_POINT_ARRAYS = ("displacement", "velocity")
-REQUIRED_CELL_ARRAYS = ("von_mises", "pressure", "plastic_strain", "alive")
+# the least a snapshot must carry to be drawn; the scene's `outputs.fields` may add velocity,
+# pressure and plastic strain (issue #7: only the fields a scene requests are written)
+REQUIRED_POINT_ARRAYS = ("displacement",)
+REQUIRED_CELL_ARRAYS = ("von_mises", "alive")
 STATIC_CELL_ARRAYS = ("material_id",)
 DEFAULT_UNITS = {
     "displacement": "m", "velocity": "m/s", "von_mises": "Pa", "pressure": "Pa",

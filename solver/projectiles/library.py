@@ -15,7 +15,7 @@ from __future__ import annotations
 from typing import Callable
 
 from solver.reference.materials import LIBRARY as MATERIALS
-from solver.reference.projectiles import BB_4_5, BULLET_7N6, BULLET_VMAX, CATALOGUE, ProjectileInfo
+from solver.reference.projectiles import BB_4_5, BULLET_7N6, BULLET_VMAX, CATALOGUE
 
 from .profile import (ProfileLayer as L, ProfileSegment as S, RevolvedBody, SphereBody,
                       check_continuous, ogive_station, tangent_ogive)
@@ -225,7 +225,3 @@ def _shifted(r, dr):
     if isinstance(r, tuple):
         return (r[0] + dr, r[1] + dr)
     return r + dr
-
-
-def info_for(projectile_id: str) -> ProjectileInfo:
-    return CATALOGUE[projectile_id]

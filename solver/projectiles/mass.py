@@ -4,9 +4,10 @@ Integration: per element, ∫ρ[1, x, x⊗x] dV over the trilinear map with 3×3
 Why 3 and not 2 points per direction: x is of degree ≤ 1 and det J of degree ≤ 2 in each
 parent coordinate, so ρ·det J (mass) and ρ·x·det J (first moment) are of degree ≤ 3, which
 2-point Gauss integrates exactly, but ρ·x⊗x·det J is of degree ≤ 4 and needs 3 points (exact
-to degree 5). 2×2×2 is exact for the second moment only for parallelepipeds (constant J);
-on the curved O-grid cells it errs by ~1e-4 relative. With 3×3×3 all three are exact for any
-trilinear hex (tested against 4×4×4). Densities are constant per region.
+to degree 5). 2×2×2 is exact for the second moment only for parallelepipeds (constant J); on
+the 7N6 O-grid it errs by ~2e-7 relative, so it would do in practice, but 3×3×3 costs little
+on projectile-sized meshes and is exact for any trilinear hex (tested against 4×4×4).
+Densities are constant per region.
 
 Half and quarter models: the mesh holds the y ≥ 0 half (mirror plane y = 0) or the x, y ≥ 0
 quarter (planes x = 0 and y = 0) of a body symmetric about those planes. The full body is the

@@ -8,13 +8,15 @@ will produce, through the real API and a real worker, before the solver's time l
 
 Also an estimator with the `solver.estimate.estimate_scene` contract, for the same reason.
 
-The scene's `title` steers it, like tests/service/service_executor.py: "dt=0.3 chunks=20" slows it down
-so a test can watch the progress, "fail=case" makes it fail as a case error.
+How long it takes: $WOUNDSIM_SYNTHETIC_CHUNKS chunks of $WOUNDSIM_SYNTHETIC_CHUNK_S seconds (default 10 × 0.05 s)
+plus a few seconds of plotting. A scene `title` like "dt=0.3 chunks=20" overrides that for one case, and
+"fail=case" makes it fail as a case error (as tests/service/service_executor.py does).
 """
 from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from pathlib import Path
 
@@ -128,7 +130,8 @@ def run_case(scene, out_dir: Path, progress, should_cancel, threads: int) -> dic
     from solver.errors import Cancelled, CaseError
     from solver.output.vtp import BrowserExporter
 
-    opts = {"dt": "0.05", "chunks": "10", "fail": ""}
+    opts = {"dt": os.environ.get("WOUNDSIM_SYNTHETIC_CHUNK_S", "0.05"),
+            "chunks": os.environ.get("WOUNDSIM_SYNTHETIC_CHUNKS", "10"), "fail": ""}
     for part in scene.title.split():
         if "=" in part:
             k, v = part.split("=", 1)

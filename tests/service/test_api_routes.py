@@ -41,7 +41,6 @@ def engine_of(client):
 
 def test_landing_conformance_health_docs(client):
     assert {link["href"] for link in client.get("/api").json()["links"]} >= {"/processes", "/jobs", "/conformance"}
-    assert client.get("/").json()["title"] == "woundsim"           # no web/index.html yet: the landing JSON
     assert any("ogcapi-processes-1/1.0/conf/core" in c for c in client.get("/conformance").json()["conformsTo"])
     health = client.get("/health").json()
     assert health["status"] == "ok" and health["database"] == "sqlite" and health["jobs"] == {"accepted": 0,
@@ -52,6 +51,25 @@ def test_landing_conformance_health_docs(client):
               "/jobs/{job_id}/events", "/jobs/{job_id}/results", "/jobs/{job_id}/files/{name}", "/bullets",
               "/estimates"):
         assert p in paths
+
+
+def test_root_serves_the_web_app_when_there_is_one(tmp_path, monkeypatch, fake_estimator):
+    import app.main
+    web = tmp_path / "web"
+    web.mkdir()
+    monkeypatch.setattr(app.main, "WEB_DIR", web)
+    with client_for(make_settings(tmp_path / "a")) as c:          # no index.html: the landing page
+        assert c.get("/").json()["title"] == "woundsim"
+    (web / "index.html").write_text("<!doctype html><title>woundsim</title>")
+    (web / "app.js").write_text("console.log(1)")
+    with client_for(make_settings(tmp_path / "b")) as c:
+        r = c.get("/")
+        assert r.status_code == 200 and r.headers["content-type"].startswith("text/html") and "<title>" in r.text
+        assert c.get("/app.js").status_code == 200
+        assert c.get("/jobs").json()["numberMatched"] == 0           # API routes win over the static mount
+        assert c.get("/api").json()["title"] == "woundsim"
+        r = c.get("/no-such-page")
+        assert r.status_code == 404 and r.headers["content-type"].startswith(PROBLEM)
 
 
 def test_processes_describe_the_scene(client):

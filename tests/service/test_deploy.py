@@ -20,22 +20,14 @@ OURS = {name: svc for name, svc in COMPOSE["services"].items() if "build" in svc
 
 
 def parse_command(argv: list[str]) -> argparse.Namespace:
-    """Parse argv as its console script would (service commands are ours; `woundsim` composes them)."""
+    """Parse argv with the parser of the console script it names (pyproject.toml [project.scripts])."""
     script, args = argv[0], argv[1:]
     assert script in SCRIPTS, f"{script!r} is not a console script of pyproject.toml ({sorted(SCRIPTS)})"
-    module, _, func = SCRIPTS[script].partition(":")
-    if script == "woundsim-worker":
-        fn = getattr(importlib.import_module(module), func)
-        assert callable(fn)
-        from worker.main import add_worker_arguments
-        p = argparse.ArgumentParser(prog=script)
-        add_worker_arguments(p)
-    else:
-        from worker.cli import add_service_commands
-        p = argparse.ArgumentParser(prog=script)
-        add_service_commands(p.add_subparsers(dest="command", required=True))
+    module_name, _, func = SCRIPTS[script].partition(":")
+    module = importlib.import_module(module_name)
+    assert callable(getattr(module, func)), SCRIPTS[script]
     try:
-        return p.parse_args(args)
+        return module.build_parser().parse_args(args)
     except SystemExit as exc:
         raise AssertionError(f"{shlex.join(argv)}: invalid arguments") from exc
 

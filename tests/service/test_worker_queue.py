@@ -175,7 +175,8 @@ def test_cancel_stops_a_running_solver(sqlite_settings, tmp_path, monkeypatch):
 ])
 def test_failures_are_classified_and_system_failures_retried(sqlite_settings, title, status, kind, attempts, text,
                                                              monkeypatch):
-    monkeypatch.setattr("worker.main.retry_delay_s", lambda attempts: 0.0)
+    # a short back-off: the draining worker must wait for the retry rather than exit
+    monkeypatch.setattr("worker.main.retry_delay_s", lambda attempts: 0.5)
     s = sqlite_settings
     e, (job_id,) = submit_scenes(s, [title], max_attempts=2)
     drain(s)

@@ -86,7 +86,9 @@ def test_library_mass_properties_within_2_percent(pid, n):
     off = mp.inertia - np.diag(np.diag(mp.inertia))
     assert np.abs(off).max() < 1e-9 * mp.transverse_inertia         # principal axes = x, y, z
     assert p.mesh.nodes[:, 2].max() == pytest.approx(0.0, abs=1e-12)  # nose tip at z = 0
-    assert p.mesh.nodes[:, 2].min() == pytest.approx(-length, rel=TOL)
+    # overall length: the area-preserving radii leave it exact for bullets; the sphere's vertices
+    # (its poles included) stand f − 1 ≤ 2.3 % proud (solver/projectiles/meshing.py)
+    assert p.mesh.nodes[:, 2].min() == pytest.approx(-length, rel=TOL if p.info.kind == "bullet" else 0.025)
     assert set(p.region_materials) == set(p.mesh.region_names)
     assert all(m in MATERIALS for m in p.region_materials.values())
 

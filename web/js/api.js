@@ -189,8 +189,22 @@ export function projectileName(p, bullets) {
 }
 
 export function shortBulletName(b) {
-  // "5.45×39 mm 7N6 (steel core)" → "7N6 (steel core)" is too terse for a surgeon; keep the calibre
   return b.name || b.id;
+}
+
+/** "5.45×39 mm 7N6 (steel core)" → "7N6", for legends where space is short. */
+export function tinyBulletName(b) {
+  const s = String(b.name || b.id).replace(/^[\d.,]+(\s*[×x]\s*[\d.,]+)?\s*mm\s*/, "").replace(/\s*\(.*\)\s*$/, "").replace(/\s+type$/, "");
+  return s || b.id;
+}
+
+/** Short label of a case for plot legends. */
+export function shortCaseLabel(inputs, bullets, id) {
+  if (!inputs) return id ? id.slice(0, 8) : "case";
+  if (inputs.title && !/\b\w+=\S+/.test(inputs.title)) return inputs.title;
+  const p = typeof inputs.projectile === "string" ? { id: inputs.projectile } : inputs.projectile || {};
+  const b = (bullets || []).find((x) => x.id === p.id);
+  return `${b ? tinyBulletName(b) : projectileName(p, bullets)} · ${fmt(inputs.impact_velocity_m_s, 4)} m/s`;
 }
 
 /** "7N6 · 918 m/s" style label of a case, from its inputs. */

@@ -35,7 +35,7 @@ export function chart(container, spec) {
     width, height,
     padding: [8, y2 ? 8 : 16, 0, 0],
     cursor: { drag: { x: true, y: false }, points: { size: 6 } },
-    legend: { live: true },
+    legend: { live: false },
     scales: {
       x: { time: false, ...(spec.xMin0 !== false ? { range: (u, min, max) => [Math.min(0, min), max] } : {}) },
       y: { range: (u, min, max) => [spec.yMin0 === false ? min : Math.min(0, min), spec.yMax ?? (max > 0 ? max * 1.05 : 1)] },

@@ -26,9 +26,9 @@ function outline(b) {
 }
 
 /** <svg> of the projectile at `mmPerUnit` scale so several drawings share one scale. */
-export function profileSvg(b, { maxLengthMm = 30, width = 220, height = 46 } = {}) {
+export function profileSvg(b, { maxLengthMm = 30, width = 220, height = 58 } = {}) {
   const scale = (width - 24) / maxLengthMm;  // px per mm
-  const cy = height / 2;
+  const cy = (height - 14) / 2 + 1;  // the scale bar sits below
   const svg = h("svg", { class: "profile", viewBox: `0 0 ${width} ${height}`, role: "img",
     "aria-label": `side view of ${b.name}: ${b.length_mm} mm long, ${b.diameter_mm} mm calibre` });
   if (b.kind === "sphere") {
@@ -59,10 +59,10 @@ export function profileSvg(b, { maxLengthMm = 30, width = 220, height = 46 } = {
 
 function scaleBar(scale, height, width) {
   const g = h("g", { svg: true, "aria-hidden": "true" });
-  const len = 10 * scale, x0 = width - 12 - len, y = height - 4;
+  const len = 10 * scale, x0 = 12, y = height - 2;
   g.append(h("line", { svg: true, x1: x0, y1: y, x2: x0 + len, y2: y, stroke: "#6b7885", "stroke-width": 1 }));
   g.append(h("line", { svg: true, x1: x0, y1: y - 3, x2: x0, y2: y, stroke: "#6b7885" }));
   g.append(h("line", { svg: true, x1: x0 + len, y1: y - 3, x2: x0 + len, y2: y, stroke: "#6b7885" }));
-  g.append(h("text", { svg: true, x: x0 + len / 2, y: y - 4, "font-size": 8, "text-anchor": "middle", fill: "#6b7885" }, "10 mm"));
+  g.append(h("text", { svg: true, x: x0 + len + 4, y: y, "font-size": 8, fill: "#6b7885" }, "10 mm"));
   return g;
 }

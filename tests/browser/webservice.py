@@ -5,7 +5,7 @@ and a real worker (worker.main.Worker, spawned solver processes) on a temporary 
 solver's own .vtp/plot writers on an analytic case), "real" = solver.run:run_case. With "synthetic" the
 cost estimate comes from synthetic_case.estimate_scene as well (patched into app.estimates).
 
-Run it by hand to look at the pages:  .venv/bin/python tests/browser/service.py [--port 8765] [--real]
+Run it by hand to look at the pages:  .venv/bin/python tests/browser/webservice.py [--port 8765] [--real]
 """
 from __future__ import annotations
 

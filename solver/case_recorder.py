@@ -1,0 +1,325 @@
+"""What a running case records: projectile histories (at the preset's interval, <= 1 us),
+stressed-zone samples, field snapshots (result file + browser files), and at the end the
+analysis, plots and the summary. Quantities of half and quarter models are reported for the
+whole body (masses and energies scaled by the symmetry factor).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from solver.analysis.channel import permanent_channel
+from solver.analysis.energy_deposit import energy_deposit_profile
+from solver.analysis.stressed_zone import stressed_zone
+from solver.analysis.trajectory import analyse_trajectory
+from solver.builder import CaseModel
+from solver.output.vtkhdf import ResultWriter
+from solver.output.vtp import BrowserExporter
+
+SYMMETRY_FACTOR = {"full": 1.0, "half": 2.0, "quarter": 4.0}
+ZONE_SAMPLES = 60          # stressed-zone samples over the run (besides snapshots)
+STOP_SPEED = 2.0           # m/s: below it the projectile counts as stopped
+MATERIAL_ID_GEL = 0
+
+
+class CaseRecorder:
+    def __init__(self, case: CaseModel, out_dir: Path, t_end: float):
+        self.case = case
+        m = case.model
+        scene = case.scene
+        self.out_dir = out_dir
+        self.t_end = t_end
+        self.factor = SYMMETRY_FACTOR[case.symmetry]
+        self.interval = case.preset.history_interval
+        self.next_sample = 0.0
+        if scene.snapshot_times_ms:
+            self.snapshot_times = [t * 1e-3 for t in scene.snapshot_times_ms]
+        else:
+            self.snapshot_times = list(np.linspace(0.0, t_end, case.preset.snapshots)[1:])
+        self.zone_interval = t_end / ZONE_SAMPLES
+        self.next_zone = 0.0
+        self.last_snapshot_time = -1.0
+        p = case.projectile_node_ids
+        self.p_nodes = p
+        self.p_mass = m.mass[p]
+        # nose and tail groups (by position along the initial axis) define the bullet axis
+        axis0 = case.impact_velocity / np.linalg.norm(case.impact_velocity)
+        if case.rigid is None:
+            s = (m.x0[p] - m.x0[p].mean(axis=0)) @ axis0
+            length = s.max() - s.min()
+            self.front_group = p[s > s.max() - 0.3 * length]
+            self.rear_group = p[s < s.min() + 0.3 * length]
+        self.material_id = m.material.copy()
+        self.is_gel = self.material_id == MATERIAL_ID_GEL
+        self.projectile_element_mass = m.vol0[case.projectile_element_ids] * m.mat_params[m.material[case.projectile_element_ids], 0]
+        self.h: dict[str, list[float]] = {k: [] for k in (
+            "time", "bullet_front_z", "bullet_rear_z", "bullet_com_x", "bullet_com_y", "bullet_com_z",
+            "bullet_vx", "bullet_vy", "bullet_vz", "bullet_axis_x", "bullet_axis_y", "bullet_axis_z",
+            "bullet_wx", "bullet_wy", "bullet_wz", "bullet_kinetic_energy", "bullet_eroded_mass",
+            "energy_kinetic", "energy_internal", "energy_hourglass", "energy_bulk_viscous", "energy_contact",
+            "energy_eroded", "energy_external_work", "energy_balance_error", "time_step")}
+        self.zone: dict[str, list[float]] = {"time": [], "max_diameter": [], "section_diameter": []}
+        names = {i: mat.name for i, mat in enumerate(m.materials)}
+        self.writer = ResultWriter(out_dir / "result.vtkhdf", m.x0, m.conn, self.material_id,
+                                   scene_json=scene.model_dump(mode="json"), effects=case.effects.as_list())
+        outputs = scene.outputs
+        self.browser = BrowserExporter(out_dir / "web", m.x0, m.conn, self.material_id, symmetry=case.symmetry,
+                                       material_names=names) if outputs.vtp else None
+        self.sections: list[dict] = []
+        self.depth = 0.0
+        self.speed = float(np.linalg.norm(case.impact_velocity))
+        self.finish_reason = ""
+        self.slow_since: float | None = None
+
+    # ---------------------------------------------------------------------------- sampling
+    def next_event(self) -> float:
+        upcoming = [self.next_sample, self.next_zone] + [t for t in self.snapshot_times if t > self.last_snapshot_time]
+        return max(min(upcoming), 0.0)
+
+    def _projectile_state(self):
+        m = self.case.model
+        p = self.p_nodes
+        w = self.p_mass
+        mass = w.sum()
+        com = (w[:, None] * m.x[p]).sum(axis=0) / mass
+        vel = (w[:, None] * m.v[p]).sum(axis=0) / mass
+        if self.case.symmetry in ("half", "quarter"):
+            com[1] = 0.0; vel[1] = 0.0
+        if self.case.symmetry == "quarter":
+            com[0] = 0.0; vel[0] = 0.0
+        if self.case.rigid is not None:
+            R = self.case.rigid.state[3:12].reshape(3, 3)
+            axis = R[:, 2].copy()
+            omega = self.case.rigid.state[22:25].copy()
+        else:
+            axis = m.x[self.front_group].mean(axis=0) - m.x[self.rear_group].mean(axis=0)
+            if self.case.symmetry in ("half", "quarter"):
+                axis[1] = 0.0
+            if self.case.symmetry == "quarter":
+                axis[0] = 0.0
+            axis /= max(np.linalg.norm(axis), 1e-300)
+            r = m.x[p] - com
+            L = (w[:, None] * np.cross(r, m.v[p] - vel)).sum(axis=0)
+            inertia = (w[:, None, None] * ((r * r).sum(axis=1)[:, None, None] * np.eye(3)
+                                           - r[:, :, None] * r[:, None, :])).sum(axis=0)
+            omega = np.linalg.solve(inertia, L)
+        kinetic = 0.5 * (w * (m.v[p] ** 2).sum(axis=1)).sum() * self.factor
+        return com, vel, axis, omega, kinetic
+
+    def sample(self, sim) -> None:
+        t = sim.time
+        if t + 1e-15 >= self.next_sample:
+            self._record_history(sim)
+            self.next_sample = t + self.interval
+        if t + 1e-15 >= self.next_zone:
+            self._record_zone(t)
+            self.next_zone = t + self.zone_interval
+
+    def _record_history(self, sim) -> None:
+        m = self.case.model
+        com, vel, axis, omega, kinetic = self._projectile_state()
+        z = m.x[self.p_nodes, 2]
+        a = sim.audit()
+        eroded_mass = float(self.projectile_element_mass[m.alive[self.case.projectile_element_ids] <= 0].sum()
+                            * self.factor) if self.case.rigid is None else 0.0
+        f = self.factor
+        for key, value in (("time", sim.time), ("bullet_front_z", z.max()), ("bullet_rear_z", z.min()),
+                           ("bullet_com_x", com[0]), ("bullet_com_y", com[1]), ("bullet_com_z", com[2]),
+                           ("bullet_vx", vel[0]), ("bullet_vy", vel[1]), ("bullet_vz", vel[2]),
+                           ("bullet_axis_x", axis[0]), ("bullet_axis_y", axis[1]), ("bullet_axis_z", axis[2]),
+                           ("bullet_wx", omega[0]), ("bullet_wy", omega[1]), ("bullet_wz", omega[2]),
+                           ("bullet_kinetic_energy", kinetic), ("bullet_eroded_mass", eroded_mass),
+                           ("energy_kinetic", a.kinetic * f), ("energy_internal", a.internal * f),
+                           ("energy_hourglass", a.hourglass * f), ("energy_bulk_viscous", a.bulk_viscous * f),
+                           ("energy_contact", a.contact * f), ("energy_eroded", a.eroded_internal * f),
+                           ("energy_external_work", a.external_work * f),
+                           ("energy_balance_error", a.balance_error), ("time_step", sim.dt)):
+            self.h[key].append(float(value))
+        self.depth = max(0.0, float(z.max()))
+        self.speed = float(np.linalg.norm(vel))
+        if self.speed < STOP_SPEED:
+            self.slow_since = sim.time if self.slow_since is None else self.slow_since
+        else:
+            self.slow_since = None
+
+    def _von_mises(self) -> np.ndarray:
+        return self.case.model.von_mises()
+
+    def _record_zone(self, t: float) -> None:
+        m = self.case.model
+        zone = stressed_zone(m.x, m.conn, self._von_mises(), self.is_gel & (m.alive > 0),
+                             0.5 * self.case.block_length, self.case.scene.stressed_zone_threshold_mpa * 1e6)
+        self.zone["time"].append(t)
+        self.zone["max_diameter"].append(zone.max_diameter)
+        self.zone["section_diameter"].append(zone.section_diameter)
+
+    # ---------------------------------------------------------------------------- snapshots
+    def snapshot_due(self, t: float) -> bool:
+        return any(self.last_snapshot_time < ts <= t + 1e-15 for ts in self.snapshot_times)
+
+    def snapshot(self, sim) -> None:
+        m = self.case.model
+        fields = set(self.case.scene.outputs.fields)
+        displacement = m.x - m.x0
+        vm = self._von_mises()
+        alive = m.alive > 0
+        # the projectile of a rigid model has no elements in the element pass: show it as present
+        if self.case.rigid is not None:
+            alive = alive.copy()
+            alive[self.case.projectile_element_ids] = True
+        points = {"displacement": displacement}
+        if "velocity" in fields:
+            points["velocity"] = m.v.copy()
+        cells = {"von_mises": vm, "alive": alive}
+        if "pressure" in fields:
+            cells["pressure"] = m.pressure.copy()
+        if "plastic_strain" in fields:
+            cells["plastic_strain"] = m.plastic_strain.copy()
+        if self.case.scene.outputs.vtkhdf:
+            self.writer.append_snapshot(sim.time, point_arrays=points, cell_arrays=cells)
+        if self.browser is not None:
+            self.browser.add_snapshot(sim.time, displacement, alive, vm)
+        from solver.plots import section_snapshot
+        bullet_ids = list(range(1, len(m.materials)))
+        self.sections.append(section_snapshot(m.x0, m.conn, self.material_id, bullet_ids, sim.time,
+                                              displacement, alive, vm))
+        self.last_snapshot_time = sim.time
+
+    # ---------------------------------------------------------------------------- stopping
+    def finished(self) -> bool:
+        """The projectile stopped (for 50 us), or it left the block and cleared it by one length."""
+        h = self.h
+        if not h["time"]:
+            return False
+        if self.slow_since is not None and h["time"][-1] - self.slow_since > 50e-6:
+            self.finish_reason = "the projectile stopped"
+            return True
+        if h["bullet_rear_z"][-1] > self.case.block_length + self.case.projectile.info.length:
+            self.finish_reason = "the projectile left the block"
+            return True
+        return False
+
+    # ---------------------------------------------------------------------------- the end
+    def finish(self, sim, timings: dict, provenance: dict) -> dict:
+        case = self.case
+        scene = case.scene
+        L = case.block_length
+        h = {k: np.asarray(v) for k, v in self.h.items()}
+        units = {k: ("s" if k in ("time", "time_step") else "m" if k.startswith("bullet_") and k[-2:] in ("_z", "_x", "_y")
+                     and "axis" not in k else "1" if "axis" in k or k == "energy_balance_error"
+                     else "m/s" if k in ("bullet_vx", "bullet_vy", "bullet_vz") else "rad/s" if k.startswith("bullet_w")
+                     else "kg" if k == "bullet_eroded_mass" else "J") for k in h}
+        velocity = np.stack([h["bullet_vx"], h["bullet_vy"], h["bullet_vz"]], axis=1)
+        axis = np.stack([h["bullet_axis_x"], h["bullet_axis_y"], h["bullet_axis_z"]], axis=1)
+        traj = analyse_trajectory(h["time"], h["bullet_front_z"], velocity, axis, L, rear_z=h["bullet_rear_z"])
+        zone_t = np.asarray(self.zone["time"])
+        zone_max = np.asarray(self.zone["max_diameter"])
+        zone_mid = np.asarray(self.zone["section_diameter"])
+        m = case.model
+        edges = np.arange(0.0, L + 1e-12, max(case.fine_size, L / 200))
+        channel = permanent_channel(m.x0, m.conn, m.alive > 0, self.is_gel, edges, case.symmetry)
+        bin_width = max(2 * case.fine_size, 2e-3)
+        depth_edges, dedx = energy_deposit_profile(np.clip(h["bullet_front_z"], 0, None), h["bullet_kinetic_energy"],
+                                                   bin_width, max_depth=L)
+        self.writer.write_histories({k: v for k, v in h.items()}, units=units)
+        self.writer.write_analysis({"stressed_zone_time": zone_t, "stressed_zone_max_diameter": zone_max,
+                                    "stressed_zone_section_diameter": zone_mid, "channel_depth": channel.depth,
+                                    "channel_equivalent_radius": channel.equivalent_radius,
+                                    "energy_deposit_depth": depth_edges, "energy_deposit_dEdx": dedx},
+                                   units={"stressed_zone_time": "s", "stressed_zone_max_diameter": "m",
+                                          "stressed_zone_section_diameter": "m", "channel_depth": "m",
+                                          "channel_equivalent_radius": "m", "energy_deposit_depth": "m",
+                                          "energy_deposit_dEdx": "J/m"})
+        self.writer.write_provenance(provenance)
+        self.writer.close()
+        files = self._plots(traj, zone_t, zone_max, zone_mid, depth_edges, dedx)
+        after_contact = h["time"] >= (traj.contact_time if np.isfinite(traj.contact_time) else 0.0)
+        speed = np.linalg.norm(velocity, axis=1)
+        ke = h["bullet_kinetic_energy"]
+        headline = {
+            "exited": traj.exited,
+            "depth_of_penetration_mm": None if traj.exited else _r(traj.stopping_depth * 1e3, 1),
+            "max_depth_mm": _r(min(traj.max_depth, L) * 1e3, 1),
+            "exit_velocity_m_s": _r(traj.exit_speed, 1) if traj.exited else None,
+            "exit_time_ms": _r(traj.exit_time * 1e3, 4) if traj.exited else None,
+            "impact_velocity_m_s": scene.impact_velocity_m_s,
+            "time_in_gelatin_ms": _r((traj.exit_time if traj.exited else h["time"][-1] - traj.contact_time) * 1e3, 4),
+            "neck_length_mm": _r(traj.neck_length * 1e3, 1) if np.isfinite(traj.neck_length) else None,
+            "max_yaw_deg": _r(float(np.nanmax(traj.yaw_deg)), 1),
+            "max_stressed_zone_diameter_mm": _r(float(zone_max.max()) * 1e3 if len(zone_max) else 0.0, 1),
+            "energy_deposited_J": _r(float(ke[0] - ke[-1]), 2),
+            "eroded_projectile_mass_fraction": _r(float(h["bullet_eroded_mass"][-1] / case.projectile.info.mass), 5),
+            "max_energy_balance_error": _r(float(np.abs(h["energy_balance_error"]).max()), 5),
+            "hourglass_to_internal_energy": _r(float(h["energy_hourglass"][-1] / max(h["energy_internal"][-1], 1e-300)), 4),
+            "max_penetration_to_element_size": _r(sim.max_penetration_ratio, 4),
+        }
+        step = max(1, len(h["time"]) // 2000)
+        t0 = traj.contact_time if np.isfinite(traj.contact_time) else 0.0
+        zone_on_h = lambda arr: np.interp(h["time"][::step], zone_t, arr) if len(zone_t) else np.zeros(len(h["time"][::step]))  # noqa: E731
+        summary = {
+            "headline": headline,
+            "histories": {
+                "time_ms": _list((h["time"][::step] - t0) * 1e3, 5),
+                "depth_mm": _list(np.clip(h["bullet_front_z"][::step], 0, None) * 1e3, 3),
+                "speed_m_s": _list(speed[::step], 2),
+                "yaw_deg": _list(np.nan_to_num(traj.yaw_deg[::step]), 2),
+                "stressed_zone_diameter_mm": _list(zone_on_h(zone_max) * 1e3, 2),
+                "stressed_zone_section_diameter_mm": _list(zone_on_h(zone_mid) * 1e3, 2),
+                "kinetic_energy_J": _list(ke[::step], 4),
+                "energy_balance_error": _list(h["energy_balance_error"][::step], 5),
+            },
+            "energy_deposit": {"depth_mm": _list(depth_edges * 1e3, 2), "dE_dx_J_per_cm": _list(dedx * 1e-2, 4)},
+            "stressed_zone": {"threshold_MPa": scene.stressed_zone_threshold_mpa, "section_depth_mm": L / 2 * 1e3},
+            "channel": {"depth_mm": _list(channel.depth * 1e3, 2),
+                        "equivalent_radius_mm": _list(channel.equivalent_radius * 1e3, 3)},
+            "effects": [{**d, "on": d["value"] not in (False, "off")} for d in case.effects.as_list()],
+            "model": {"extent": case.symmetry, "elements": m.n_elements, "nodes": m.n_nodes,
+                      "element_size_mm": case.fine_size * 1e3, "preset": scene.preset,
+                      "rigid_projectile": case.rigid is not None},
+            "files": files,
+            "timings": timings,
+        }
+        return summary
+
+    def _plots(self, traj, zone_t, zone_max, zone_mid, depth_edges, dedx) -> list[dict]:
+        files = [{"name": "result.vtkhdf", "role": "result", "description": "temporal VTKHDF result for ParaView"}]
+        if self.browser is not None:
+            files.append({"name": "web/manifest.json", "role": "manifest", "description": "browser surfaces and sections"})
+        if not self.case.scene.outputs.plots:
+            return files
+        from solver import plots
+        p = self.out_dir / "plots"
+        L = self.case.block_length
+        label = self.case.projectile.info.name
+        t = traj.time
+        figures = {
+            "depth_vs_time": plots.plot_depth_vs_time(t, traj.depth, L, label),
+            "velocity_and_yaw": plots.plot_velocity_and_yaw(t, traj.speed, np.nan_to_num(traj.yaw_deg),
+                                                            exit_time_s=traj.exit_time if traj.exited else None),
+            "stressed_zone": plots.plot_stressed_zone(zone_t - traj.contact_time if np.isfinite(traj.contact_time) else zone_t,
+                                                      zone_max, zone_mid, 0.5 * L,
+                                                      self.case.scene.stressed_zone_threshold_mpa * 1e6, label),
+        }
+        if len(depth_edges):
+            figures["energy_deposit"] = plots.plot_energy_deposit(depth_edges, dedx, label, L)
+        if self.sections:
+            chosen = self.sections if len(self.sections) <= 4 else [self.sections[i] for i in
+                                                                   np.linspace(0, len(self.sections) - 1, 4).astype(int)]
+            figures["section_maps"] = plots.plot_section_maps(chosen, L, self.case.block_half_width,
+                                                              mirror_x=self.case.symmetry == "quarter", label=label)
+        for stem, fig in figures.items():
+            for path in plots.save_figure(fig, p / stem):
+                files.append({"name": f"plots/{path.name}", "role": "plot", "description": stem.replace("_", " ")})
+        return files
+
+
+def _r(value, digits):
+    if value is None or not np.isfinite(value):
+        return None
+    return round(float(value), digits)
+
+
+def _list(arr, digits):
+    return [round(float(v), digits) for v in np.asarray(arr)]

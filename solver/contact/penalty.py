@@ -1,0 +1,273 @@
+"""Eroding penalty contact, node to segment, both ways (projectile nodes against the target's
+faces and target nodes against the projectile's faces).
+
+Per step (serial, so the force assembly is deterministic; the contact zone is small):
+ 1. the projectile's current bounding box, widened by a margin, selects the target faces and
+    nodes to look at through the static grid of their initial positions;
+ 2. faces are active when exactly one of their elements is alive (TYPE25 erosion logic);
+    rigid-body faces always are;
+ 3. each slave node is tested against the active master faces near it (a grid of the
+    candidates' current bounding boxes): signed distance to the face plane, projection inside
+    the face, penetration below a depth limit; the nearest penetrated face wins;
+ 4. force F = alpha * m_eff * delta / dt^2 along the face normal (LS-DYNA SOFT=1: stiffness
+    from nodal mass and time step, so steel against soft gel neither leaks nor sets the time
+    step), optional Coulomb friction, the reaction spread over the face nodes with the
+    weights of the projected point;
+ 5. a contact time-step limit keeps the projectile from moving more than a fraction of the
+    local target element size per step.
+"""
+import numba
+import numpy as np
+
+from solver.contact.grid import cell_range
+
+RIGID_OWNER = -2
+
+
+@numba.njit(inline="always", cache=True)
+def face_is_active(f, face_owner, face_other, alive):
+    o = face_owner[f]
+    if o == RIGID_OWNER:
+        return 1
+    a1 = alive[o] > 0.0
+    if face_other[f] < 0:
+        return 1 if a1 else 0
+    a2 = alive[face_other[f]] > 0.0
+    if a1 and not a2:
+        return 1
+    if a2 and not a1:
+        return -1       # active, but outward for the other element: reverse the normal
+    return 0
+
+
+@numba.njit(inline="always", cache=True)
+def _face_geometry(x, face_nodes, f, sign):
+    """centre (3), unit outward normal (3), characteristic size sqrt(area)."""
+    n0 = face_nodes[f, 0]; n1 = face_nodes[f, 1]; n2 = face_nodes[f, 2]; n3 = face_nodes[f, 3]
+    cx = 0.25 * (x[n0, 0] + x[n1, 0] + x[n2, 0] + x[n3, 0])
+    cy = 0.25 * (x[n0, 1] + x[n1, 1] + x[n2, 1] + x[n3, 1])
+    cz = 0.25 * (x[n0, 2] + x[n1, 2] + x[n2, 2] + x[n3, 2])
+    d1x = x[n2, 0] - x[n0, 0]; d1y = x[n2, 1] - x[n0, 1]; d1z = x[n2, 2] - x[n0, 2]
+    d2x = x[n3, 0] - x[n1, 0]; d2y = x[n3, 1] - x[n1, 1]; d2z = x[n3, 2] - x[n1, 2]
+    nx = d1y * d2z - d1z * d2y; ny = d1z * d2x - d1x * d2z; nz = d1x * d2y - d1y * d2x
+    norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+    area = 0.5 * norm
+    s = sign / max(norm, 1e-300)
+    return cx, cy, cz, nx * s, ny * s, nz * s, np.sqrt(area)
+
+
+@numba.njit(cache=True)
+def _triangle_contact(x, face_nodes, f, sign, px, py, pz, cx, cy, cz, weights, normal):
+    """Penetration of point p into face f, measured on the four triangles (centre, node k,
+    node k+1) that make up the (possibly warped) quad. A tilted or folded face is then followed
+    where the point is, not through the plane of its mean normal, which would report false
+    penetrations at its lagging corners. Returns the signed distance of p to the triangle its
+    projection falls in (weights and unit outward normal filled in), or +1e300 if none."""
+    for k in range(4):
+        a = face_nodes[f, k]; b = face_nodes[f, (k + 1) % 4]
+        ax = x[a, 0] - cx; ay = x[a, 1] - cy; az = x[a, 2] - cz
+        bx = x[b, 0] - cx; by = x[b, 1] - cy; bz = x[b, 2] - cz
+        nx = (ay * bz - az * by) * sign; ny = (az * bx - ax * bz) * sign; nz = (ax * by - ay * bx) * sign
+        norm2 = nx * nx + ny * ny + nz * nz
+        if norm2 == 0.0:
+            continue
+        inv = 1.0 / np.sqrt(norm2)
+        nx *= inv; ny *= inv; nz *= inv
+        qx = px - cx; qy = py - cy; qz = pz - cz
+        dist = qx * nx + qy * ny + qz * nz
+        qx -= dist * nx; qy -= dist * ny; qz -= dist * nz
+        # barycentric coordinates of the projection in (c, a, b), via areas along the normal
+        tot = (ay * bz - az * by) * nx + (az * bx - ax * bz) * ny + (ax * by - ay * bx) * nz
+        wa = ((qy * bz - qz * by) * nx + (qz * bx - qx * bz) * ny + (qx * by - qy * bx) * nz) / tot
+        wb = ((ay * qz - az * qy) * nx + (az * qx - ax * qz) * ny + (ax * qy - ay * qx) * nz) / tot
+        wc = 1.0 - wa - wb
+        tol = -0.02
+        if wa >= tol and wb >= tol and wc >= tol:
+            for m in range(4):
+                weights[m] = 0.25 * wc
+            weights[k] += wa
+            weights[(k + 1) % 4] += wb
+            normal[0] = nx; normal[1] = ny; normal[2] = nz
+            return dist
+    return 1e300
+
+
+@numba.njit(cache=True)
+def _build_dynamic_grid(x, face_nodes, faces, n_faces, cell, origin_out, dims_out, ptr, ids, cells_of):
+    """Grid of the current bounding boxes of faces[:n_faces]; returns False if too many cells."""
+    lo0 = 1e300; lo1 = 1e300; lo2 = 1e300; hi0 = -1e300; hi1 = -1e300; hi2 = -1e300
+    for i in range(n_faces):
+        f = faces[i]
+        for k in range(4):
+            n = face_nodes[f, k]
+            lo0 = min(lo0, x[n, 0]); lo1 = min(lo1, x[n, 1]); lo2 = min(lo2, x[n, 2])
+            hi0 = max(hi0, x[n, 0]); hi1 = max(hi1, x[n, 1]); hi2 = max(hi2, x[n, 2])
+    origin_out[0] = lo0 - cell; origin_out[1] = lo1 - cell; origin_out[2] = lo2 - cell
+    dims_out[0] = int((hi0 - lo0) / cell) + 3
+    dims_out[1] = int((hi1 - lo1) / cell) + 3
+    dims_out[2] = int((hi2 - lo2) / cell) + 3
+    ncell = dims_out[0] * dims_out[1] * dims_out[2]
+    if ncell + 1 > ptr.shape[0]:
+        return False
+    for c in range(ncell + 1):
+        ptr[c] = 0
+    # count, then fill (each face into every cell its box overlaps)
+    lo = np.empty(3); hi = np.empty(3)
+    total = 0
+    for i in range(n_faces):
+        f = faces[i]
+        for d in range(3):
+            lo[d] = 1e300; hi[d] = -1e300
+        for k in range(4):
+            n = face_nodes[f, k]
+            for d in range(3):
+                lo[d] = min(lo[d], x[n, d]); hi[d] = max(hi[d], x[n, d])
+        i0, i1, j0, j1, k0, k1 = cell_range(lo, hi, origin_out, cell, dims_out)
+        for a in range(i0, i1 + 1):
+            for b in range(j0, j1 + 1):
+                for c in range(k0, k1 + 1):
+                    ptr[(a * dims_out[1] + b) * dims_out[2] + c + 1] += 1
+                    total += 1
+    if total > ids.shape[0]:
+        return False
+    for c in range(ncell):
+        ptr[c + 1] += ptr[c]
+    for c in range(ncell):
+        cells_of[c] = ptr[c]
+    for i in range(n_faces):
+        f = faces[i]
+        for d in range(3):
+            lo[d] = 1e300; hi[d] = -1e300
+        for k in range(4):
+            n = face_nodes[f, k]
+            for d in range(3):
+                lo[d] = min(lo[d], x[n, d]); hi[d] = max(hi[d], x[n, d])
+        i0, i1, j0, j1, k0, k1 = cell_range(lo, hi, origin_out, cell, dims_out)
+        for a in range(i0, i1 + 1):
+            for b in range(j0, j1 + 1):
+                for c in range(k0, k1 + 1):
+                    flat = (a * dims_out[1] + b) * dims_out[2] + c
+                    ids[cells_of[flat]] = i
+                    cells_of[flat] += 1
+    return True
+
+
+@numba.njit(cache=True)
+def collect_pairs(x, mass, face_nodes, face_sign, masters, n_masters, slaves, n_slaves, master_rigid,
+                  depth_limit_factor, grid_cell, origin, dims, ptr, ids, cells_of, pairs, n_pairs):
+    """Find, for each of slaves[:n_slaves], the nearest active master face it penetrates and
+    append (slave, face, weights, depth, normal, m_eff, size) rows to `pairs`. Returns the new
+    pair count, or -1 if a buffer overflowed."""
+    if n_masters == 0 or n_slaves == 0:
+        return n_pairs
+    ok = _build_dynamic_grid(x, face_nodes, masters, n_masters, grid_cell, origin, dims, ptr, ids, cells_of)
+    if not ok:
+        return -1
+    weights = np.empty(4)
+    normal = np.empty(3)
+    p = np.empty(3)
+    for si in range(n_slaves):
+        s = slaves[si]
+        p[0] = x[s, 0]; p[1] = x[s, 1]; p[2] = x[s, 2]
+        i0, i1, j0, j1, k0, k1 = cell_range(p, p, origin, grid_cell, dims)
+        best = -1
+        best_delta = 1e300
+        for a in range(i0, i1 + 1):
+            for b in range(j0, j1 + 1):
+                for c in range(k0, k1 + 1):
+                    flat = (a * dims[1] + b) * dims[2] + c
+                    for q in range(ptr[flat], ptr[flat + 1]):
+                        mi = ids[q]
+                        f = masters[mi]
+                        if face_nodes[f, 0] == s or face_nodes[f, 1] == s or face_nodes[f, 2] == s or face_nodes[f, 3] == s:
+                            continue
+                        cx, cy, cz, nx, ny, nz, size = _face_geometry(x, face_nodes, f, face_sign[mi])
+                        plane = (p[0] - cx) * nx + (p[1] - cy) * ny + (p[2] - cz) * nz
+                        if abs(plane) > 2.0 * depth_limit_factor * size:
+                            continue          # far from the face: skip the exact test
+                        dist = _triangle_contact(x, face_nodes, f, face_sign[mi], p[0], p[1], p[2],
+                                                 cx, cy, cz, weights, normal)
+                        if dist >= 0.0 or -dist > depth_limit_factor * size or -dist >= best_delta:
+                            continue
+                        if best < 0 and n_pairs >= pairs.shape[0]:
+                            return -1
+                        best = f
+                        best_delta = -dist
+                        row = pairs[n_pairs]
+                        row[0] = s; row[1] = f
+                        row[2] = weights[0]; row[3] = weights[1]; row[4] = weights[2]; row[5] = weights[3]
+                        row[6] = best_delta; row[7] = normal[0]; row[8] = normal[1]; row[9] = normal[2]
+                        row[11] = size
+        if best < 0:
+            continue
+        row = pairs[n_pairs]
+        m_face = 0.0
+        for m in range(4):
+            m_face += row[2 + m] * mass[face_nodes[best, m]]
+        ms = mass[s]
+        row[10] = ms if master_rigid else ms * m_face / (ms + m_face)
+        row[12] = 1.0 if master_rigid else 0.0
+        n_pairs += 1
+    return n_pairs
+
+
+N_PAIR_COLUMNS = 13   # slave, face, w0..w3, depth, nx, ny, nz, m_eff, size, master rigid
+
+
+@numba.njit(cache=True)
+def apply_pairs(v, mass, face_nodes, pairs, n_pairs, rigid_flag, alpha, friction, dt, node_stiffness,
+                f_ext, touched, n_touched, touched_flag, stats):
+    """Penalty forces of the collected pairs. Each pair's stiffness is alpha m_eff / dt^2; where
+    several pairs load the same node their stiffnesses add, so each pair is scaled down until
+    no node carries more than m / dt^2 (central-difference stability needs k dt^2 / m < 4)."""
+    for i in range(n_pairs):
+        row = pairs[i]
+        k = alpha * row[10] / (dt * dt)
+        s = int(row[0]); f = int(row[1])
+        node_stiffness[s] += k
+        for m in range(4):
+            node_stiffness[face_nodes[f, m]] += row[2 + m] * k
+    for i in range(n_pairs):
+        row = pairs[i]
+        s = int(row[0]); f = int(row[1])
+        k = alpha * row[10] / (dt * dt)
+        limit = 1.0
+        if rigid_flag[s] == 0:
+            limit = min(limit, mass[s] / (dt * dt * node_stiffness[s]))
+        for m in range(4):
+            n = face_nodes[f, m]
+            if rigid_flag[n] == 0 and row[2 + m] > 0.0:
+                limit = min(limit, mass[n] / (dt * dt * node_stiffness[n]))
+        delta = row[6]
+        force = min(1.0, limit) * k * delta
+        nx = row[7]; ny = row[8]; nz = row[9]
+        fx = force * nx; fy = force * ny; fz = force * nz
+        if friction > 0.0:
+            vfx = 0.0; vfy = 0.0; vfz = 0.0
+            for m in range(4):
+                n = face_nodes[f, m]
+                vfx += row[2 + m] * v[n, 0]; vfy += row[2 + m] * v[n, 1]; vfz += row[2 + m] * v[n, 2]
+            rvx = v[s, 0] - vfx; rvy = v[s, 1] - vfy; rvz = v[s, 2] - vfz
+            rn = rvx * nx + rvy * ny + rvz * nz
+            tx = rvx - rn * nx; ty = rvy - rn * ny; tz = rvz - rn * nz
+            vt = np.sqrt(tx * tx + ty * ty + tz * tz)
+            if vt > 0.0:
+                ft = min(friction * force, row[10] * vt / dt)
+                fx -= ft * tx / vt; fy -= ft * ty / vt; fz -= ft * tz / vt
+        if touched_flag[s] == 0:
+            touched_flag[s] = 1; touched[n_touched] = s; n_touched += 1
+        f_ext[s, 0] += fx; f_ext[s, 1] += fy; f_ext[s, 2] += fz
+        for m in range(4):
+            n = face_nodes[f, m]
+            w = row[2 + m]
+            if touched_flag[n] == 0:
+                touched_flag[n] = 1; touched[n_touched] = n; n_touched += 1
+            f_ext[n, 0] -= w * fx; f_ext[n, 1] -= w * fy; f_ext[n, 2] -= w * fz
+        stats[0] += 0.5 * force * delta
+        stats[2] += 1.0
+    for i in range(n_pairs):
+        row = pairs[i]
+        node_stiffness[int(row[0])] = 0.0
+        for m in range(4):
+            node_stiffness[face_nodes[int(row[1]), m]] = 0.0
+    return n_touched

@@ -1,0 +1,143 @@
+"""One contact pass per cycle: select candidates near the projectile, compute penalty forces
+both ways, return the contact time-step limit (see solver/contact/penalty.py)."""
+import numba
+import numpy as np
+
+from solver.contact.grid import cell_range
+from solver.contact.penalty import _face_geometry, apply_pairs, collect_pairs, face_is_active
+
+# stats slots
+STAT_PENALTY_ENERGY, STAT_MAX_PENETRATION, STAT_PAIRS, STAT_TOO_MANY = 0, 1, 2, 3
+N_STATS = 4
+
+
+@numba.njit(cache=True)
+def contact_step(x, v, mass, alive, face_nodes, face_owner, face_other,
+                 target_face_origin, target_face_cell, target_face_dims, target_face_ptr, target_face_ids,
+                 target_node_origin, target_node_cell, target_node_dims, target_node_ptr, target_node_ids,
+                 projectile_faces, projectile_nodes, projectile_rigid, projectile_radius,
+                 margin, alpha, friction, dt, step_fraction, min_target_size,
+                 f_ext, touched, touched_flag, n_touched_prev, v_old,
+                 masters, signs, slaves, grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, stats,
+                 pairs, node_stiffness, rigid_flag):
+    """Fill f_ext with this cycle's contact forces; returns (n_touched, dt_limit).
+
+    touched[:n_touched] lists the nodes that carry a contact force (their velocity before the
+    node update is saved in v_old for the contact work)."""
+    # forces of the previous cycle are cleared where they were set
+    for i in range(n_touched_prev):
+        n = touched[i]
+        f_ext[n, 0] = 0.0; f_ext[n, 1] = 0.0; f_ext[n, 2] = 0.0
+        touched_flag[n] = 0
+    for k in range(N_STATS):
+        stats[k] = 0.0
+    # projectile box and fastest projectile node
+    lo = np.full(3, 1e300); hi = np.full(3, -1e300)
+    vmax = 0.0
+    for i in range(projectile_nodes.shape[0]):
+        n = projectile_nodes[i]
+        for d in range(3):
+            lo[d] = min(lo[d], x[n, d]); hi[d] = max(hi[d], x[n, d])
+        vmax = max(vmax, np.sqrt(v[n, 0] ** 2 + v[n, 1] ** 2 + v[n, 2] ** 2))
+    pad = 0.5 * projectile_radius + vmax * dt
+    wide_lo = lo - margin; wide_hi = hi + margin
+    near_lo = lo - pad; near_hi = hi + pad
+
+    # target faces near the projectile (static grid of initial centres -> current box test)
+    n_target = 0
+    min_size = 1e300
+    i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, target_face_origin, target_face_cell, target_face_dims)
+    for a in range(i0, i1 + 1):
+        for b in range(j0, j1 + 1):
+            for c in range(k0, k1 + 1):
+                flat = (a * target_face_dims[1] + b) * target_face_dims[2] + c
+                for q in range(target_face_ptr[flat], target_face_ptr[flat + 1]):
+                    f = target_face_ids[q]
+                    sign = face_is_active(f, face_owner, face_other, alive)
+                    if sign == 0:
+                        continue
+                    inside = True
+                    for d in range(3):
+                        fl = min(min(x[face_nodes[f, 0], d], x[face_nodes[f, 1], d]),
+                                 min(x[face_nodes[f, 2], d], x[face_nodes[f, 3], d]))
+                        fh = max(max(x[face_nodes[f, 0], d], x[face_nodes[f, 1], d]),
+                                 max(x[face_nodes[f, 2], d], x[face_nodes[f, 3], d]))
+                        if fh < near_lo[d] or fl > near_hi[d]:
+                            inside = False
+                    if not inside:
+                        continue
+                    if n_target >= masters.shape[0]:
+                        stats[STAT_TOO_MANY] = 1.0
+                        break
+                    masters[n_target] = f
+                    signs[n_target] = sign
+                    n_target += 1
+                    _, _, _, _, _, _, size = _face_geometry(x, face_nodes, f, 1.0)
+                    min_size = min(min_size, size)
+    # target nodes near the projectile
+    n_slaves = 0
+    i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, target_node_origin, target_node_cell, target_node_dims)
+    for a in range(i0, i1 + 1):
+        for b in range(j0, j1 + 1):
+            for c in range(k0, k1 + 1):
+                flat = (a * target_node_dims[1] + b) * target_node_dims[2] + c
+                for q in range(target_node_ptr[flat], target_node_ptr[flat + 1]):
+                    n = target_node_ids[q]
+                    if (x[n, 0] < near_lo[0] or x[n, 0] > near_hi[0] or x[n, 1] < near_lo[1]
+                            or x[n, 1] > near_hi[1] or x[n, 2] < near_lo[2] or x[n, 2] > near_hi[2]):
+                        continue
+                    if n_slaves >= slaves.shape[0]:
+                        stats[STAT_TOO_MANY] = 1.0
+                        break
+                    slaves[n_slaves] = n
+                    n_slaves += 1
+
+    grid_cell = 2.0 * max(min_size, 1e-6) if n_target > 0 else projectile_radius
+    # projectile nodes against target faces
+    n_pairs = collect_pairs(x, mass, face_nodes, signs, masters, n_target, projectile_nodes,
+                            projectile_nodes.shape[0], False, 0.5, grid_cell,
+                            grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, pairs, 0)
+    if n_pairs < 0:
+        stats[STAT_TOO_MANY] = 1.0
+        n_pairs = 0
+    # the worst projectile-node penetration into live target (the issue's criterion)
+    for i in range(n_pairs):
+        stats[STAT_MAX_PENETRATION] = max(stats[STAT_MAX_PENETRATION], pairs[i, 6] / pairs[i, 11])
+    # target nodes against projectile faces (the master buffers are reused)
+    n_proj = 0
+    psize = 1e300
+    for i in range(projectile_faces.shape[0]):
+        f = projectile_faces[i]
+        sign = face_is_active(f, face_owner, face_other, alive)
+        if sign == 0:
+            continue
+        masters[n_proj] = f
+        signs[n_proj] = sign
+        n_proj += 1
+        _, _, _, _, _, _, size = _face_geometry(x, face_nodes, f, 1.0)
+        psize = min(psize, size)
+    cell2 = max(2.0 * psize, 0.25 * projectile_radius)
+    total = collect_pairs(x, mass, face_nodes, signs, masters, n_proj, slaves, n_slaves, projectile_rigid,
+                          0.5, cell2, grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, pairs, n_pairs)
+    if total < 0:
+        stats[STAT_TOO_MANY] = 1.0
+        total = n_pairs
+    n_touched = apply_pairs(v, mass, face_nodes, pairs, total, rigid_flag, alpha, friction, dt, node_stiffness,
+                            f_ext, touched, 0, touched_flag, stats)
+    for i in range(n_touched):
+        n = touched[i]
+        v_old[i, 0] = v[n, 0]; v_old[i, 1] = v[n, 1]; v_old[i, 2] = v[n, 2]
+    size_for_dt = min(min_size, min_target_size) if n_target > 0 else min_target_size
+    dt_limit = step_fraction * size_for_dt / vmax if vmax > 0.0 else 1e300
+    return n_touched, dt_limit
+
+
+@numba.njit(cache=True)
+def contact_work(touched, n_touched, f_ext, v, v_old, dt_avg):
+    """Work done by the contact forces over the step (trapezoid in velocity)."""
+    w = 0.0
+    for i in range(n_touched):
+        n = touched[i]
+        w += dt_avg * 0.5 * (f_ext[n, 0] * (v[n, 0] + v_old[i, 0]) + f_ext[n, 1] * (v[n, 1] + v_old[i, 1])
+                             + f_ext[n, 2] * (v[n, 2] + v_old[i, 2]))
+    return w

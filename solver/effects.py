@@ -1,0 +1,130 @@
+"""Effects planner: from a scene, decide which physics to simulate, and say why.
+
+Every decision is recorded with its reason (and whether the user forced it through
+`scene.effects`), so the result file, the job status and the result page can show exactly
+what was simulated. Pure Python: the API calls it for estimates without importing numba.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+from solver.reference.materials import JohnsonCook, J2LinearHardening, LIBRARY as MATERIALS
+from solver.scene import Scene
+
+# a projectile is treated as rigid when the stagnation pressure of the gel flow on its nose stays
+# below this fraction of the yield stress of its softest part
+RIGID_PRESSURE_FRACTION = 0.2
+# the shock EOS is used when the linear bulk law misses the Hugoniot pressure by more than this
+SHOCK_EOS_TOLERANCE = 0.02
+GEL_DENSITY = 1030.0
+GEL_C0, GEL_S = 1520.0, 2.0
+
+
+@dataclass
+class Decision:
+    name: str
+    value: bool | str
+    reason: str
+    forced: bool = False
+
+
+@dataclass
+class Effects:
+    model_extent: str
+    rigid_projectile: bool
+    shock_eos: bool
+    thermal_softening: bool
+    strain_rate: bool
+    friction: bool
+    spin: bool
+    decisions: list[Decision] = field(default_factory=list)
+
+    def as_list(self) -> list[dict]:
+        return [asdict(d) for d in self.decisions]
+
+
+def _softest_yield(material_names) -> tuple[float, str]:
+    best = (math.inf, "")
+    for name in material_names:
+        st = MATERIALS[name].strength
+        y = st.A if isinstance(st, JohnsonCook) else st.yield_stress if isinstance(st, J2LinearHardening) else math.inf
+        best = min(best, (y, name))
+    return best
+
+
+def plan_effects(scene: Scene) -> Effects:
+    info = scene.projectile_info()
+    v = scene.impact_velocity_m_s
+    forced = scene.effects
+    decisions: list[Decision] = []
+
+    def decide(name, value, reason):
+        if name in forced:
+            decisions.append(Decision(name, forced[name], f"forced by the scene (planner: {value}; {reason})", True))
+            return forced[name]
+        decisions.append(Decision(name, value, reason))
+        return value
+
+    # spin: only a yawed, spinning bullet has gyroscopic effects
+    twist = scene.twist_mm_per_turn * 1e-3 if scene.twist_mm_per_turn else info.twist
+    if info.kind == "sphere" or twist is None or not scene.spin:
+        spin = decide("spin", False, "no spin: " + ("a sphere" if info.kind == "sphere" else
+                                                    "not requested" if not scene.spin else "no barrel twist"))
+    elif scene.yaw_deg == 0.0 and scene.friction_coefficient == 0.0:
+        spin = decide("spin", False, "an axisymmetric bullet at zero yaw without friction: spin changes nothing "
+                                     "(set a small yaw to see gyroscopic effects)")
+    else:
+        rate = 2 * math.pi * v / twist
+        spin = decide("spin", True, f"yawed bullet: spin {rate:.0f} rad/s from a {twist * 1e3:.0f} mm twist")
+
+    # model extent
+    ox, oy = scene.impact_offset_mm
+    axisymmetric = (info.axisymmetric and scene.yaw_deg == 0.0 and scene.obliquity_deg == 0.0
+                    and ox == 0.0 and oy == 0.0 and not spin
+                    and scene.block.width_mm == scene.block.height_mm)
+    in_plane = (info.axisymmetric and not spin and oy == 0.0 and scene.yaw_plane_deg in (0.0, 180.0))
+    if axisymmetric:
+        extent = decide("model_extent", "quarter", "axisymmetric shot (no yaw, no spin effect, normal "
+                                                   "incidence, centred, square block): quarter model")
+    elif in_plane:
+        extent = decide("model_extent", "half", "motion stays in the x–z plane (yaw and obliquity in that "
+                                                "plane, no spin): half model")
+    else:
+        extent = decide("model_extent", "full", "three-dimensional motion (spin, yaw out of plane or offset): "
+                                                "full model")
+
+    # rigid or deformable projectile
+    stagnation = 0.5 * GEL_DENSITY * v * v
+    softest, softest_name = _softest_yield(info.materials)
+    if stagnation < RIGID_PRESSURE_FRACTION * softest:
+        rigid = decide("rigid_projectile", True,
+                       f"nose pressure ~{stagnation / 1e6:.0f} MPa is far below the yield of {softest_name} "
+                       f"({softest / 1e6:.0f} MPa): the projectile cannot deform")
+    else:
+        rigid = decide("rigid_projectile", False,
+                       f"nose pressure ~{stagnation / 1e6:.0f} MPa reaches the yield of {softest_name} "
+                       f"({softest / 1e6:.0f} MPa): the projectile deforms")
+
+    # shock EOS: compare the Hugoniot pressure with the linear bulk law at the impact particle speed
+    up = v * 0.5          # particle speed in the gel at impact of a much denser projectile (upper estimate: v)
+    us = GEL_C0 + GEL_S * up
+    p_hugoniot = GEL_DENSITY * us * up
+    mu = us / (us - up) - 1.0
+    p_linear = GEL_DENSITY * GEL_C0 ** 2 * mu
+    mismatch = abs(p_hugoniot - p_linear) / p_hugoniot
+    if mismatch > SHOCK_EOS_TOLERANCE:
+        shock = decide("shock_eos", True, f"impact shock: the linear bulk law misses the Hugoniot pressure "
+                                          f"by {mismatch:.0%} at {up:.0f} m/s particle speed")
+    else:
+        shock = decide("shock_eos", False, f"weak shock: linear bulk law within {mismatch:.1%} of the Hugoniot")
+
+    metal = not rigid
+    thermal = decide("thermal_softening", metal, "deformable metal parts heat adiabatically (Johnson–Cook)"
+                     if metal else "rigid projectile: no plastic work in the metal")
+    rate = decide("strain_rate", metal, "Johnson–Cook strain-rate hardening of the deforming metal"
+                  if metal else "rigid projectile: no metal strength needed")
+    friction = decide("friction", scene.friction_coefficient > 0.0,
+                      f"Coulomb friction μ = {scene.friction_coefficient:g} requested" if scene.friction_coefficient > 0
+                      else "frictionless contact (μ = 0)")
+    return Effects(extent, bool(rigid), bool(shock), bool(thermal), bool(rate), bool(friction), bool(spin), decisions)

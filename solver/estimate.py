@@ -1,0 +1,126 @@
+"""Cost model: predicted element count, steps and wall time of a scene at each accuracy preset,
+before anything runs (pure Python: the API calls it without importing numba).
+
+wall time = elements x steps x (ns per element-cycle), plus the contact pass per step; the
+per-element-cycle cost is the one measured on this machine by `woundsim bench kernel`
+(stored in a calibration file; the defaults below were measured on the project's 2-core
+machine and are replaced by `woundsim calibrate`).
+
+Simulated time, when the scene does not give one, comes from a Poncelet penetration model
+m dv/dt = -(1/2 rho Cd A v^2 + A R) (physics_reference §5a/§5c) with constants that
+reproduce the FBI BB calibration: the projectile is followed until it stops, or exits the block
+and flies one more length of its own. Note: integrating m v dv/dx gives
+x_max = (m / (rho Cd A)) ln(1 + rho Cd v0^2 / (2R)); physics_reference §5a writes 2m in front,
+which doubles the depth, so its R values (5-7 MPa) are too high: with Cd = 0.4 the BB standard
+(4.5 mm, 0.375 g, 179.8 m/s -> 85 mm) needs R = 1.95 MPa [D].
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+from solver.effects import plan_effects
+from solver.mesh.block import estimate_block_counts
+from solver.presets import PRESETS, AccuracyPreset
+from solver.scene import Scene
+
+# measured on the 2-core project machine (see README "Speed"), gelatin block, full cycle
+DEFAULT_COST = {"ns_per_element_cycle_1_thread": 450.0, "ns_per_element_cycle_2_threads": 225.0,
+                "contact_ns_per_step": 2.0e5, "source": "woundsim bench kernel, 100k elements, 2026-12-12"}
+PONCELET_CD, PONCELET_R = 0.4, 1.95e6     # [D] fitted to the FBI BB standard (see the docstring)
+GEL_DENSITY, GEL_C0, GEL_S = 1030.0, 1520.0, 2.0
+STEEL_WAVE_SPEED = 5900.0                 # dilatational wave speed of steel, sqrt((K + 4G/3)/rho)
+
+
+def gel_mesh_parameters(scene: Scene, preset: AccuracyPreset) -> dict:
+    """graded_block arguments of the scene's gelatin block at a preset (SI)."""
+    d = scene.projectile_info().diameter
+    return dict(length=scene.block.length_mm * 1e-3, width=scene.block.width_mm * 1e-3,
+                height=scene.block.height_mm * 1e-3, fine_size=d / preset.elements_per_diameter,
+                fine_radius=preset.fine_radius_diameters * d, growth=preset.transverse_growth,
+                max_size=preset.max_element_size, depth_growth=preset.depth_growth)
+
+
+def estimate_elements(scene: Scene, preset_name: str, symmetry: str) -> tuple[int, int, float]:
+    """(gel elements, gel nodes, finest size [m]) without building the mesh."""
+    return estimate_block_counts(**gel_mesh_parameters(scene, PRESETS[preset_name]), symmetry=symmetry)
+
+
+def cost_model() -> dict:
+    path = os.environ.get("WOUNDSIM_COST_MODEL") or str(Path.home() / ".cache" / "woundsim" / "cost_model.json")
+    try:
+        return {**DEFAULT_COST, **json.loads(Path(path).read_text())}
+    except (OSError, ValueError):
+        return dict(DEFAULT_COST)
+
+
+def poncelet_path(scene: Scene) -> tuple[float, float, float]:
+    """(time to stop or exit [s], depth reached [m], exit speed [m/s] or 0)."""
+    info = scene.projectile_info()
+    area = math.pi * info.diameter ** 2 / 4.0
+    m = info.mass
+    v = scene.impact_velocity_m_s
+    length = scene.block.length_mm * 1e-3
+    x = t = 0.0
+    dt = 1e-7
+    while v > 1.0 and x < length + info.length and t < 10e-3:
+        a = (0.5 * GEL_DENSITY * PONCELET_CD * area * v * v + area * PONCELET_R) / m
+        v -= a * dt
+        x += v * dt
+        t += dt
+    exit_speed = max(v, 0.0) if x >= length else 0.0
+    return t, x, exit_speed
+
+
+def end_time(scene: Scene) -> float:
+    """Simulated time [s]: the scene's, or the Poncelet estimate with a 30 % margin (exits: plus
+    the time to fly one projectile length beyond the block)."""
+    if scene.end_time_ms is not None:
+        return scene.end_time_ms * 1e-3
+    t, _, exit_speed = poncelet_path(scene)
+    extra = scene.projectile_info().length / exit_speed if exit_speed > 0 else 0.0
+    return min(10e-3, 1.3 * t + extra)
+
+
+def stable_time_step(scene: Scene, preset_name: str, rigid: bool) -> float:
+    preset = PRESETS[preset_name]
+    info = scene.projectile_info()
+    fine = info.diameter / preset.elements_per_diameter
+    v = scene.impact_velocity_m_s
+    shock_speed = GEL_C0 + GEL_S * 0.5 * v               # compressed gel near the nose
+    dt_gel = preset.time_step_safety * fine / (shock_speed + 0.2 * GEL_C0)
+    dt_contact = 0.2 * fine / v
+    dt = min(dt_gel, dt_contact)
+    if not rigid:
+        size = info.diameter / (2.0 * preset.projectile_elements_per_radius) * 0.3   # thin jacket and nose
+        dt = min(dt, preset.time_step_safety * size / STEEL_WAVE_SPEED)
+    return dt
+
+
+def estimate_scene(scene: Scene, threads: int = 1) -> dict:
+    """Predicted cost of the scene at every preset (the chosen one marked)."""
+    effects = plan_effects(scene)
+    cost = cost_model()
+    ns = cost["ns_per_element_cycle_2_threads" if threads >= 2 else "ns_per_element_cycle_1_thread"]
+    t_end = end_time(scene)
+    info = scene.projectile_info()
+    fraction = {"full": 1.0, "half": 0.5, "quarter": 0.25}[effects.model_extent]
+    presets = {}
+    for name, preset in PRESETS.items():
+        elements, nodes, finest = estimate_elements(scene, name, effects.model_extent)
+        n_radius = preset.projectile_elements_per_radius
+        projectile = int(fraction * 12 * n_radius ** 2 * max(1.0, info.length / info.diameter) * 2 * n_radius)
+        dt = stable_time_step(scene, name, effects.rigid_projectile)
+        steps = int(math.ceil(t_end / dt))
+        deformable = 0 if effects.rigid_projectile else projectile
+        wall = steps * ((elements + deformable) * ns * 1e-9 + cost["contact_ns_per_step"] * 1e-9)
+        presets[name] = {"elements": int(elements + projectile), "gel_elements": int(elements),
+                         "nodes": int(nodes), "steps": steps, "time_step_s": dt,
+                         "element_size_mm": finest * 1e3, "predicted_wall_s": wall}
+    _, depth, exit_speed = poncelet_path(scene)
+    return {"presets": presets, "chosen": scene.preset, "end_time_ms": t_end * 1e3,
+            "effects": effects.as_list(), "threads": threads,
+            "cost_model": {"ns_per_element_cycle": ns, **{k: v for k, v in cost.items()}},
+            "poncelet_depth_mm": depth * 1e3, "poncelet_exit_velocity_m_s": exit_speed}

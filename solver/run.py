@@ -1,0 +1,107 @@
+"""Run one case end to end: scene -> model -> time loop -> result files, analysis, plots.
+
+`run_case` is what the CLI (`woundsim run`) and the worker call. It writes into `out_dir`:
+    result.vtkhdf          temporal VTKHDF (ParaView) + our groups (scene, effects, histories...)
+    web/manifest.json      browser surfaces and sections (.vtp) per snapshot
+    plots/*.png|svg        depth, velocity and yaw, stressed zone, dE/dx, section maps
+    summary.json           headline numbers, histories (edge units), effects, files, timings
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import time as wallclock
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from solver import __version__
+from solver.errors import CaseError
+from solver.scene import Scene
+
+PROGRESS_INTERVAL_S = 0.5
+
+
+def _git_commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5,
+                              cwd=Path(__file__).resolve().parent).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def run_case(scene: Scene, out_dir: Path | str, progress: Callable[[dict], None] | None = None,
+             should_cancel: Callable[[], bool] | None = None, threads: int | None = None) -> dict:
+    started = wallclock.perf_counter()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    import numba
+    if threads:
+        numba.set_num_threads(int(threads))
+    from solver.builder import build_case
+    from solver.mesh.hexmesh import MeshError
+    from solver.model import ModelError
+    from solver.reference.materials import MaterialError
+    try:
+        case = build_case(scene)
+    except (MeshError, ModelError, MaterialError, ValueError) as exc:
+        raise CaseError(f"the scene cannot be meshed or set up: {exc}") from exc
+    build_s = wallclock.perf_counter() - started
+    from solver.case_recorder import CaseRecorder
+    from solver.estimate import end_time
+    from solver.simulation import Simulation
+    t_end = end_time(scene)
+    recorder = CaseRecorder(case, out_dir, t_end)
+    sim = Simulation(case.model, contact=case.contact, rigid=case.rigid)
+    compile_started = wallclock.perf_counter()
+    sim.start()
+    compile_s = wallclock.perf_counter() - compile_started
+    recorder.sample(sim)
+    recorder.snapshot(sim)
+    last_report = 0.0
+    loop_started = wallclock.perf_counter()
+    stop_reason = "end time reached"
+    while sim.time < t_end:
+        sim.advance(min(recorder.next_event(), t_end), should_cancel=should_cancel)
+        recorder.sample(sim)
+        if recorder.snapshot_due(sim.time):
+            recorder.snapshot(sim)
+        now = wallclock.perf_counter()
+        if progress is not None and now - last_report > PROGRESS_INTERVAL_S:
+            last_report = now
+            fraction = min(sim.time / t_end, 1.0)
+            elapsed = now - loop_started
+            progress({"fraction": fraction, "sim_time_ms": sim.time * 1e3, "steps": sim.steps,
+                      "eta_s": elapsed * (1 - fraction) / max(fraction, 1e-9),
+                      "depth_mm": recorder.depth * 1e3, "speed_m_s": recorder.speed,
+                      "message": f"simulating {sim.time * 1e3:.3f} of {t_end * 1e3:.3f} ms"})
+        if scene.end_time_ms is None and recorder.finished():
+            stop_reason = recorder.finish_reason
+            break
+    if recorder.last_snapshot_time < sim.time:
+        recorder.snapshot(sim)
+    loop_s = wallclock.perf_counter() - loop_started
+    timings = {"build_s": build_s, "compile_or_cache_load_s": compile_s, "time_loop_s": loop_s,
+               "steps": sim.steps, "elements": case.model.n_elements, "nodes": case.model.n_nodes,
+               "ns_per_element_cycle": loop_s / max(sim.steps, 1) / case.model.n_elements * 1e9,
+               "threads": numba.get_num_threads(), "stop_reason": stop_reason}
+    provenance = {"version": __version__, "commit": _git_commit(), "threads": numba.get_num_threads(),
+                  "numba": numba.__version__, "numpy": np.__version__, **{k: str(v) for k, v in timings.items()}}
+    summary = recorder.finish(sim, timings, provenance)
+    summary["timings"]["total_s"] = wallclock.perf_counter() - started
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False, default=_json_default))
+    if progress is not None:
+        progress({"fraction": 1.0, "sim_time_ms": sim.time * 1e3, "steps": sim.steps, "eta_s": 0.0,
+                  "depth_mm": recorder.depth * 1e3, "speed_m_s": recorder.speed, "message": "done"})
+    return summary
+
+
+def _json_default(value):
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(type(value).__name__)
