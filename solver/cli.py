@@ -24,6 +24,22 @@ def add_solver_commands(sub: argparse._SubParsersAction) -> None:
     k.add_argument("--json", action="store_true")
     k.set_defaults(func=_bench_kernel)
 
+    p = sub.add_parser("run", help="simulate a scene (YAML or JSON) and write every result into a folder")
+    p.add_argument("scene", help="scene file (.yaml, .yml or .json)")
+    p.add_argument("-o", "--out", required=True, help="output folder")
+    p.add_argument("--preset", choices=("preview", "standard", "fine", "reference"), help="override the accuracy preset")
+    p.add_argument("--threads", type=int, default=None, help="numba threads (default: all cores)")
+    p.set_defaults(func=_run)
+
+    p = sub.add_parser("report", help="re-draw the plots and print the summary of a finished case")
+    p.add_argument("dir", help="a case folder written by `woundsim run`")
+    p.set_defaults(func=_report)
+
+    p = sub.add_parser("compare", help="overlay several cases (e.g. 7N6 against V-MAX) on common plots")
+    p.add_argument("dirs", nargs="+", help="case folders")
+    p.add_argument("-o", "--out", default="compare", help="folder for the comparison plots")
+    p.set_defaults(func=_compare)
+
     p = sub.add_parser("bullets", help="list the projectile library with masses")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_bullets)
@@ -76,4 +92,104 @@ def _bullets(args) -> int:
     for e in entries:
         print(f"{e['id']:12s} {e['name']:44s} {e['mass_g']:9.3f} {e['diameter_mm']:7.2f} {e['length_mm']:11.2f}")
     print("\nany steel sphere: a scene with projectile {type: sphere, diameter_mm: D}")
+    return 0
+
+
+def _run(args) -> int:
+    from pathlib import Path
+
+    from solver.errors import CaseError
+    from solver.scene import SceneError, load_scene
+    try:
+        scene = load_scene(args.scene)
+    except (SceneError, OSError, ValueError) as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    if args.preset:
+        scene = scene.model_copy(update={"preset": args.preset})
+    from solver.estimate import estimate_scene
+    est = estimate_scene(scene, threads=args.threads or 1)["presets"][scene.preset]
+    print(f"{scene.title or Path(args.scene).stem}: preset {scene.preset}, about {est['elements']:,} elements, "
+          f"{est['steps']:,} steps, predicted {est['predicted_wall_s']:.0f} s")
+    bar = _ProgressBar()
+    try:
+        from solver.run import run_case
+        summary = run_case(scene, Path(args.out), bar.update, None, args.threads)
+    except CaseError as exc:
+        bar.close()
+        print(f"case failed: {exc}", file=sys.stderr)
+        return 1
+    bar.close()
+    _print_headline(summary)
+    print(f"results in {args.out}/ (result.vtkhdf for ParaView, plots/, web/, summary.json)")
+    return 0
+
+
+class _ProgressBar:
+    """One line: simulated time, steps, ETA, live depth and velocity."""
+
+    def __init__(self):
+        self.tty = sys.stderr.isatty()
+
+    def update(self, p: dict) -> None:
+        width = 28
+        filled = int(width * p.get("fraction", 0.0))
+        line = (f"[{'#' * filled}{'.' * (width - filled)}] {p.get('fraction', 0) * 100:5.1f} %  "
+                f"t = {p.get('sim_time_ms', 0):.3f} ms  steps {p.get('steps', 0):,}  "
+                f"ETA {p.get('eta_s', 0):.0f} s  depth {p.get('depth_mm', 0):.1f} mm  "
+                f"v {p.get('speed_m_s', 0):.0f} m/s")
+        if self.tty:
+            print("\r" + line, end="", file=sys.stderr, flush=True)
+        else:
+            print(line, file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.tty:
+            print(file=sys.stderr)
+
+
+def _print_headline(summary: dict) -> None:
+    for key, value in summary["headline"].items():
+        if value is not None:
+            print(f"  {key:36s} {value}")
+
+
+def _report(args) -> int:
+    import json
+    from pathlib import Path
+
+    from solver.output.vtkhdf import read_result
+    folder = Path(args.dir)
+    try:
+        summary = json.loads((folder / "summary.json").read_text())
+        result = read_result(folder / "result.vtkhdf")
+    except (OSError, ValueError) as exc:
+        print(f"not a finished case folder: {exc}", file=sys.stderr)
+        return 2
+    from solver.report import redraw_plots
+    written = redraw_plots(folder, summary, result)
+    _print_headline(summary)
+    print(f"plots re-drawn: {', '.join(p.name for p in written)}")
+    return 0
+
+
+def _compare(args) -> int:
+    import json
+    from pathlib import Path
+
+    from solver.report import compare_cases
+    cases = {}
+    for d in args.dirs:
+        try:
+            cases[Path(d).name] = json.loads((Path(d) / "summary.json").read_text())
+        except (OSError, ValueError) as exc:
+            print(f"{d}: not a finished case folder ({exc})", file=sys.stderr)
+            return 2
+    written = compare_cases(cases, Path(args.out))
+    for name, s in cases.items():
+        h = s["headline"]
+        outcome = (f"exits at {h['exit_velocity_m_s']} m/s" if h.get("exited")
+                   else f"stops at {h.get('depth_of_penetration_mm')} mm")
+        print(f"  {name:24s} {outcome}; max stressed zone {h.get('max_stressed_zone_diameter_mm')} mm")
+    print(f"comparison plots: {', '.join(str(p) for p in written)}")
     return 0

@@ -23,7 +23,7 @@ HOURGLASS_BASE = np.array([
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}   # no 'nnan'/'ninf': the watchdog needs NaN checks
 
 
-@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+@numba.njit(fastmath=FASTMATH, cache=True)
 def _fb(y2, y3, y4, y5, y6, y8, z2, z3, z4, z5, z6, z8):
     return (y2 * ((z6 - z3) - (z4 - z5)) + y3 * (z2 - z4) + y4 * ((z3 - z8) - (z5 - z2))
             + y5 * ((z8 - z6) - (z2 - z4)) + y6 * (z5 - z2) + y8 * (z4 - z5)) * (1.0 / 12.0)
@@ -95,7 +95,7 @@ def volume_gradients(xe, b):
             + xe[0, 4] * b[0, 4] + xe[0, 5] * b[0, 5] + xe[0, 6] * b[0, 6] + xe[0, 7] * b[0, 7])
 
 
-@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+@numba.njit(fastmath=FASTMATH, cache=True)
 def _face_cross2(xe, n0, n1, n2, n3):
     """|d1 x d2|^2 for the face n0 n1 n2 n3 with diagonals d1 = x2 - x0, d2 = x3 - x1 (= 4 area^2)."""
     d1x = xe[0, n2] - xe[0, n0]; d1y = xe[1, n2] - xe[1, n0]; d1z = xe[2, n2] - xe[2, n0]
@@ -104,7 +104,7 @@ def _face_cross2(xe, n0, n1, n2, n3):
     return cx * cx + cy * cy + cz * cz
 
 
-@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+@numba.njit(fastmath=FASTMATH, cache=True)
 def _larger(a, b):
     return a if a > b else b
 
@@ -120,7 +120,7 @@ def characteristic_length(xe, volume):
     return 2.0 * volume / np.sqrt(max_cross2)
 
 
-@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+@numba.njit(fastmath=FASTMATH, cache=True)
 def _mode_dots(w, i):
     """(h_m . w[i, :]) for the four hourglass modes, summed by pairs of nodes (17 adds, not 28)."""
     p01 = w[i, 0] + w[i, 1]; p23 = w[i, 2] + w[i, 3]; p45 = w[i, 4] + w[i, 5]; p67 = w[i, 6] + w[i, 7]
@@ -131,7 +131,7 @@ def _mode_dots(w, i):
             (m45 + m67) - (m01 + m23))      # h_4 = - + - + + - + -
 
 
-@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+@numba.njit(fastmath=FASTMATH, cache=True)
 def _spread_modes(g, i, q0, q1, q2, q3):
     """g[i, a] = sum_m q_m h_ma (the transpose of _mode_dots)."""
     s = q0 + q1; d = q0 - q1; t = q2 + q3; u = q2 - q3
@@ -139,7 +139,7 @@ def _spread_modes(g, i, q0, q1, q2, q3):
     g[i, 4] = t - s; g[i, 5] = -(d + t); g[i, 6] = s + t; g[i, 7] = d - t
 
 
-@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+@numba.njit(fastmath=FASTMATH, cache=True)
 def _mode_row(ve, i, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32):
     """Velocity row i of viscous_hourglass: q_mi, then P[i, :] and g[i, :]; returns sum_m q_mi^2."""
     h0, h1, h2, h3 = _mode_dots(ve, i)
