@@ -57,20 +57,20 @@ def _verify(args) -> int:
         return 2
     results = []
     if not args.json:
-        print(f"{'case':30s} {'measured':>14s} {'target':>12s} {'tolerance':>12s} {'unit':26s} {'':4s} {'wall':>7s}")
+        print(f"{'case / quantity':30s} {'measured':>14s} {'target':>12s} {'tolerance':>12s} {'unit':26s} {'':4s} {'wall':>7s}")
     for name in names:
         for r in run_case(name):
             results.append(r)
             if not args.json:
                 tol = f"<= {r.tolerance:.3g}" if r.absolute else f"±{r.tolerance * 100:.3g} %"
                 target = "" if r.absolute else f"{r.target:.6g}"
-                print(f"{r.name:30s} {r.measured:14.6g} {target:>12s} {tol:>12s} {r.unit:26s} "
+                print(f"{r.quantity:30s} {r.measured:14.6g} {target:>12s} {tol:>12s} {r.unit:26s} "
                       f"{'PASS' if r.passed else 'FAIL':4s} {r.wall_s:6.1f}s", flush=True)
     if args.json:
-        keys = ("name", "measured", "target", "tolerance", "unit", "pass", "wall_s")
-        print(json.dumps([{k: r.as_dict()[k] for k in keys} | {"detail": r.detail} for r in results], indent=2))
+        keys = ("name", "measured", "target", "tolerance", "unit", "pass", "wall_s", "quantity", "absolute", "detail")
+        print(json.dumps([{k: r.as_dict()[k] for k in keys} for r in results], indent=2))
     else:
-        failed = [r.name for r in results if not r.passed]
+        failed = [r.quantity for r in results if not r.passed]
         print(f"\n{len(results) - len(failed)} passed, {len(failed)} failed" + (f": {', '.join(failed)}" if failed else ""))
     return 0 if all(r.passed for r in results) else 1
 

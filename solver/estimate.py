@@ -27,7 +27,7 @@ from solver.presets import PRESETS, AccuracyPreset
 from solver.scene import Scene
 
 # measured on the 2-core project machine (see README "Speed"), gelatin block, full cycle
-DEFAULT_COST = {"ns_per_element_cycle_1_thread": 450.0, "ns_per_element_cycle_2_threads": 225.0,
+DEFAULT_COST = {"ns_per_element_cycle_1_thread": 260.0, "ns_per_element_cycle_2_threads": 150.0,
                 "contact_ns_per_step": 2.0e5, "source": "woundsim bench kernel, 100k elements, 2026-12-12"}
 PONCELET_CD, PONCELET_R = 0.4, 1.95e6     # [D] fitted to the FBI BB standard (see the docstring)
 GEL_DENSITY, GEL_C0, GEL_S = 1030.0, 1520.0, 2.0

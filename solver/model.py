@@ -69,6 +69,8 @@ class Model:
     bulk_visc_energy: np.ndarray   # [J]
     hourglass_energy: np.ndarray   # [J]
     element_forces: np.ndarray     # (ne,8,3) [N]
+    hourglass_previous: np.ndarray  # (ne,12) last cycle's hourglass mode forces (energy trapezoid)
+    bulk_visc_previous: np.ndarray  # (ne,) last cycle's bulk viscosity q [Pa] (energy trapezoid)
     node_sets: dict[str, np.ndarray] = field(default_factory=dict)
     element_sets: dict[str, np.ndarray] = field(default_factory=dict)
     original_element: np.ndarray | None = None   # mesh index of each stored element
@@ -91,7 +93,8 @@ class Model:
         arrays = [getattr(self, f) for f in (
             "x", "x0", "v", "mass", "constrained", "external_force", "node_slot_ptr", "node_slots", "conn",
             "material", "vol0", "vol", "dev_stress", "pressure", "plastic_strain", "energy", "temperature",
-            "alive", "bulk_visc_energy", "hourglass_energy", "element_forces")]
+            "alive", "bulk_visc_energy", "hourglass_energy", "element_forces", "hourglass_previous",
+            "bulk_visc_previous")]
         return sum(a.nbytes for a in arrays) / self.n_elements
 
     # ---- boundary conditions -------------------------------------------------------------
@@ -188,6 +191,7 @@ def build_model(nodes: np.ndarray, elements: np.ndarray, element_material: np.nd
         temperature=mat_params[element_material, T_INITIAL].copy(), alive=np.ones(n_elements),
         bulk_visc_energy=np.zeros(n_elements), hourglass_energy=np.zeros(n_elements),
         element_forces=np.zeros((n_elements, 8, 3)),
+        hourglass_previous=np.zeros((n_elements, 12)), bulk_visc_previous=np.zeros(n_elements),
         node_sets=dict(node_sets or {}), element_sets=dict(element_sets or {}),
         original_element=order.astype(np.int64),
     )

@@ -22,7 +22,7 @@ from solver.kernels.cycle import (CONTACT_DT, KINETIC_NOW, MAX_PENETRATION, N_WO
                                   energy_sums, run_cycles)
 from solver.kernels.element_pass import CHUNK
 from solver.kernels.node_pass import N_SUMS, NODE_CHUNK
-from solver.contact.penalty import N_PAIR_COLUMNS
+from solver.contact.penalty import N_PAIR_COLUMNS, N_STATE_COLUMNS, new_contact_state
 from solver.model import RIGID_NODE, Model
 
 
@@ -57,7 +57,7 @@ def _contact_arguments(model: Model, contact):
         arrays = (np.zeros((0, 4), np.int32), i32(), i32(), *empty_grid, *empty_grid, i64(), i64(),
                   i64(), np.zeros(model.n_nodes, np.uint8), np.zeros((0, 3)), i64(), np.zeros(0), i64(),
                   np.zeros(3), np.zeros(3, np.int64), i64(1), i64(), i64(1),
-                  np.zeros((0, N_PAIR_COLUMNS)), np.zeros(0), np.zeros(0, np.uint8))
+                  np.zeros((0, N_PAIR_COLUMNS)), np.zeros((1, N_STATE_COLUMNS)), np.zeros(0, np.uint8))
         return arrays, params, 0
     faces = contact.faces
     capacity = min(faces.n_faces, model.n_nodes, 500_000) + 4096
@@ -68,7 +68,8 @@ def _contact_arguments(model: Model, contact):
               np.zeros(capacity, np.int64), np.zeros(capacity), np.zeros(capacity, np.int64),
               np.zeros(3), np.zeros(3, np.int64), np.zeros(grid_cells + 1, np.int64),
               np.zeros(8 * capacity, np.int64), np.zeros(grid_cells + 1, np.int64),
-              np.zeros((capacity, N_PAIR_COLUMNS)), np.zeros(model.n_nodes),
+              np.zeros((capacity, N_PAIR_COLUMNS)),
+              new_contact_state(model.n_nodes, contact.release_speed, contact.memory_steps, contact.allowance),
               ((model.constrained & RIGID_NODE) != 0).astype(np.uint8))
     from solver.kernels.cycle import (C_ALPHA, C_FRICTION, C_MARGIN, C_MIN_SIZE, C_RADIUS, C_RIGID,
                                       C_STEP_FRACTION)
@@ -140,7 +141,7 @@ class Simulation:
             m.x, m.v, m.mass, m.constrained, m.external_force, m.node_slot_ptr, m.node_slots,
             m.conn, m.material, m.mat_params, m.vol0, m.vol, m.dev_stress, m.pressure, m.plastic_strain,
             m.energy, m.temperature, m.alive, m.bulk_visc_energy, m.hourglass_energy, m.element_forces,
-            m.hourglass_coef, m.q_quadratic, m.q_linear, wall_on, 0.0 if m.wall_z is None else m.wall_z,
+            m.hourglass_previous, m.bulk_visc_previous, m.hourglass_coef, m.q_quadratic, m.q_linear, wall_on, 0.0 if m.wall_z is None else m.wall_z,
             self.chunk_dt, self.chunk_dt_element, self.chunk_died, self.chunk_sums, self.work_totals,
             self.contact is not None, *self._contact_args[:2], self._contact_count, self._contact_stats,
             self.rigid is not None, self._rigid_args)

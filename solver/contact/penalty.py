@@ -211,44 +211,101 @@ def collect_pairs(x, mass, face_nodes, face_sign, masters, n_masters, slaves, n_
     return n_pairs
 
 
-N_PAIR_COLUMNS = 13   # slave, face, w0..w3, depth, nx, ny, nz, m_eff, size, master rigid
+N_PAIR_COLUMNS = 14   # slave, face, w0..w3, depth, nx, ny, nz, m_eff, size, master rigid, offset
+
+
+# node contact state, one row per node plus a header row (state[-1]):
+#   state[n, S_STIFFNESS]  scratch: summed pair stiffness on node n this step (zeroed after use)
+#   state[n, S_OFFSET]     penetration the slave node n already had when its contact began
+#                          (not pushed out; released at RELEASE speed); meaningful while in contact
+#   state[n, S_K]          stiffness of the node's current contact episode (never grows within it)
+#   state[n, S_STAMP]      contact-step counter value when node n was last a slave in a pair
+#   state[-1, H_COUNTER]   contact-step counter;  state[-1, H_RELEASE] release speed [m/s];
+#   state[-1, H_MEMORY]    steps a lost contact is remembered;  state[-1, H_ALLOWANCE] factor on
+#                          the one-step approach distance accepted as fresh penetration
+S_STIFFNESS, S_OFFSET, S_K, S_STAMP = 0, 1, 2, 3
+H_COUNTER, H_RELEASE, H_MEMORY, H_ALLOWANCE = 0, 1, 2, 3
+N_STATE_COLUMNS = 4
+NEVER = -1e30
+
+
+def new_contact_state(n_nodes: int, release_speed: float, memory_steps: int, allowance: float) -> np.ndarray:
+    state = np.zeros((n_nodes + 1, N_STATE_COLUMNS))
+    state[:n_nodes, S_STAMP] = NEVER
+    state[n_nodes, H_COUNTER] = 0.0
+    state[n_nodes, H_RELEASE] = release_speed
+    state[n_nodes, H_MEMORY] = memory_steps
+    state[n_nodes, H_ALLOWANCE] = allowance
+    return state
 
 
 @numba.njit(cache=True)
-def apply_pairs(v, mass, face_nodes, pairs, n_pairs, rigid_flag, alpha, friction, dt, node_stiffness,
+def apply_pairs(v, mass, face_nodes, pairs, n_pairs, rigid_flag, alpha, friction, dt, state,
                 f_ext, touched, n_touched, touched_flag, stats):
-    """Penalty forces of the collected pairs. Each pair's stiffness is alpha m_eff / dt^2; where
-    several pairs load the same node their stiffnesses add, so each pair is scaled down until
-    no node carries more than m / dt^2 (central-difference stability needs k dt^2 / m < 4)."""
+    """Penalty forces of the collected pairs.
+
+    Stiffness: alpha m_eff / dt^2 per pair (LS-DYNA SOFT=1); where several pairs load the same
+    node their stiffnesses add, so each pair is scaled down until no node carries more than
+    m / dt^2 (central-difference stability needs k dt^2 / m < 4). Within one contact episode of
+    a slave node the stiffness never grows (a spring stiffened while loaded would give back
+    more energy than it stored).
+
+    Penetration is measured from where the contact began (history per slave node): a slave
+    found in contact for the first time may have crossed the face by at most the distance its
+    approach speed covers in one step; anything deeper was already behind the face before this
+    step (a face just switched on by erosion, a node coming back from beyond the depth limit,
+    a face folded over by a tangled element) and is stored as an offset that is not pushed out
+    -- pushing it out with alpha m delta / dt^2 would fire the node at alpha delta / dt, tens of
+    km/s, creating energy out of nothing. The offset only shrinks: to the current depth as the
+    node leaves, and at a small release speed, so an old penetration is resolved gently. The
+    force therefore resists new penetration only, and its work is stored elastic energy."""
+    hdr = state.shape[0] - 1
+    state[hdr, H_COUNTER] += 1.0
+    step = state[hdr, H_COUNTER]
+    release = state[hdr, H_RELEASE]
+    memory = state[hdr, H_MEMORY]
+    allowance = state[hdr, H_ALLOWANCE]
     for i in range(n_pairs):
         row = pairs[i]
         k = alpha * row[10] / (dt * dt)
         s = int(row[0]); f = int(row[1])
-        node_stiffness[s] += k
+        state[s, S_STIFFNESS] += k
         for m in range(4):
-            node_stiffness[face_nodes[f, m]] += row[2 + m] * k
+            state[face_nodes[f, m], S_STIFFNESS] += row[2 + m] * k
     for i in range(n_pairs):
         row = pairs[i]
         s = int(row[0]); f = int(row[1])
         k = alpha * row[10] / (dt * dt)
         limit = 1.0
         if rigid_flag[s] == 0:
-            limit = min(limit, mass[s] / (dt * dt * node_stiffness[s]))
+            limit = min(limit, mass[s] / (dt * dt * state[s, S_STIFFNESS]))
         for m in range(4):
             n = face_nodes[f, m]
             if rigid_flag[n] == 0 and row[2 + m] > 0.0:
-                limit = min(limit, mass[n] / (dt * dt * node_stiffness[n]))
-        delta = row[6]
-        force = min(1.0, limit) * k * delta
+                limit = min(limit, mass[n] / (dt * dt * state[n, S_STIFFNESS]))
+        k *= min(1.0, limit)
         nx = row[7]; ny = row[8]; nz = row[9]
+        # velocity of the slave relative to the contact point (normal part < 0: approaching)
+        vfx = 0.0; vfy = 0.0; vfz = 0.0
+        for m in range(4):
+            n = face_nodes[f, m]
+            vfx += row[2 + m] * v[n, 0]; vfy += row[2 + m] * v[n, 1]; vfz += row[2 + m] * v[n, 2]
+        rvx = v[s, 0] - vfx; rvy = v[s, 1] - vfy; rvz = v[s, 2] - vfz
+        rn = rvx * nx + rvy * ny + rvz * nz
+        delta = row[6]
+        if step - state[s, S_STAMP] <= memory:          # contact goes on
+            offset = min(state[s, S_OFFSET], delta)
+            offset = max(0.0, offset - release * dt)
+            k = min(k, state[s, S_K])
+        else:                                           # contact begins
+            offset = max(0.0, delta - allowance * max(0.0, -rn) * dt)
+        state[s, S_OFFSET] = offset
+        state[s, S_K] = k
+        state[s, S_STAMP] = step
+        row[13] = offset
+        force = k * (delta - offset)
         fx = force * nx; fy = force * ny; fz = force * nz
-        if friction > 0.0:
-            vfx = 0.0; vfy = 0.0; vfz = 0.0
-            for m in range(4):
-                n = face_nodes[f, m]
-                vfx += row[2 + m] * v[n, 0]; vfy += row[2 + m] * v[n, 1]; vfz += row[2 + m] * v[n, 2]
-            rvx = v[s, 0] - vfx; rvy = v[s, 1] - vfy; rvz = v[s, 2] - vfz
-            rn = rvx * nx + rvy * ny + rvz * nz
+        if friction > 0.0 and force > 0.0:
             tx = rvx - rn * nx; ty = rvy - rn * ny; tz = rvz - rn * nz
             vt = np.sqrt(tx * tx + ty * ty + tz * tz)
             if vt > 0.0:
@@ -263,11 +320,11 @@ def apply_pairs(v, mass, face_nodes, pairs, n_pairs, rigid_flag, alpha, friction
             if touched_flag[n] == 0:
                 touched_flag[n] = 1; touched[n_touched] = n; n_touched += 1
             f_ext[n, 0] -= w * fx; f_ext[n, 1] -= w * fy; f_ext[n, 2] -= w * fz
-        stats[0] += 0.5 * force * delta
+        stats[0] += 0.5 * force * (delta - offset)
         stats[2] += 1.0
     for i in range(n_pairs):
         row = pairs[i]
-        node_stiffness[int(row[0])] = 0.0
+        state[int(row[0]), S_STIFFNESS] = 0.0
         for m in range(4):
-            node_stiffness[face_nodes[int(row[1]), m]] = 0.0
+            state[face_nodes[int(row[1]), m], S_STIFFNESS] = 0.0
     return n_touched

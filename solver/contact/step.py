@@ -19,11 +19,12 @@ def contact_step(x, v, mass, alive, face_nodes, face_owner, face_other,
                  margin, alpha, friction, dt, step_fraction, min_target_size,
                  f_ext, touched, touched_flag, n_touched_prev, v_old,
                  masters, signs, slaves, grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, stats,
-                 pairs, node_stiffness, rigid_flag):
+                 pairs, state, rigid_flag):
     """Fill f_ext with this cycle's contact forces; returns (n_touched, dt_limit).
 
     touched[:n_touched] lists the nodes that carry a contact force (their velocity before the
-    node update is saved in v_old for the contact work)."""
+    node update is saved in v_old for the contact work). state: the per-node contact history
+    (penalty.new_contact_state)."""
     # forces of the previous cycle are cleared where they were set
     for i in range(n_touched_prev):
         n = touched[i]
@@ -122,7 +123,7 @@ def contact_step(x, v, mass, alive, face_nodes, face_owner, face_other,
     if total < 0:
         stats[STAT_TOO_MANY] = 1.0
         total = n_pairs
-    n_touched = apply_pairs(v, mass, face_nodes, pairs, total, rigid_flag, alpha, friction, dt, node_stiffness,
+    n_touched = apply_pairs(v, mass, face_nodes, pairs, total, rigid_flag, alpha, friction, dt, state,
                             f_ext, touched, 0, touched_flag, stats)
     for i in range(n_touched):
         n = touched[i]

@@ -32,7 +32,7 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
                x, v, mass, constrained, external_force, node_slot_ptr, node_slots,
                conn, material, mat_params, vol0, vol, dev_stress, pressure, plastic_strain, energy,
                temperature, alive, bulk_visc_energy, hourglass_energy, element_forces,
-               hourglass_coef, q_quadratic, q_linear, wall_on, wall_z,
+               hourglass_previous, bulk_visc_previous, hourglass_coef, q_quadratic, q_linear, wall_on, wall_z,
                chunk_dt, chunk_dt_element, chunk_died, chunk_sums, work_totals,
                contact_on, contact, contact_params, contact_count, contact_stats,
                rigid_on, rigid):
@@ -53,7 +53,7 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
     while steps < max_steps and time < t_end:
         element_pass(x, v, conn, material, mat_params, vol0, vol, dev_stress, pressure, plastic_strain,
                      energy, temperature, alive, bulk_visc_energy, hourglass_energy, element_forces,
-                     dt_old, hourglass_coef, q_quadratic, q_linear, chunk_dt, chunk_dt_element, chunk_died)
+                     hourglass_previous, bulk_visc_previous, dt_old, hourglass_coef, q_quadratic, q_linear, chunk_dt, chunk_dt_element, chunk_died)
         dt_min = 1e300
         dt_element = -1
         for c in range(chunk_dt.shape[0]):

@@ -34,6 +34,7 @@ CHUNK = 512
 @numba.njit(parallel=True, fastmath=FASTMATH, cache=True)
 def element_pass(x, v, conn, material, mp, vol0, vol, dev_stress, pressure, plastic_strain,
                  energy, temperature, alive, bulk_visc_energy, hourglass_energy, element_forces,
+                 hourglass_previous, bulk_visc_previous,
                  dt_old, hourglass_coef, q_quadratic, q_linear, chunk_dt, chunk_dt_element, chunk_died):
     """One element pass at time n (coordinates x_n, velocities v_{n-1/2}, step dt_old = t_n - t_{n-1}).
 
@@ -188,9 +189,13 @@ def element_pass(x, v, conn, material, mp, vol0, vol, dev_stress, pressure, plas
 
             # ---- energy-coupled EOS (the work of a failing element is scaled by its factor)
             work_dvol = factor * dvol_over_v0
-            energy_star = energy[e] + factor * work_dev - 0.5 * pressure[e] * work_dvol - q * work_dvol
+            # bulk viscosity work: trapezoid in q over the step, like the pressure (a viscous
+            # stress acts half a step late in the central-difference energy)
+            q_work = 0.5 * (bulk_visc_previous[e] + q) * work_dvol
+            bulk_visc_previous[e] = q
+            energy_star = energy[e] + factor * work_dev - 0.5 * pressure[e] * work_dvol - q_work
             p_new, energy_new = update_pressure(p_cold, gruneisen, mp[mi, P.PRESSURE_CUTOFF], energy_star, work_dvol)
-            bulk_visc_energy[e] -= q * work_dvol * vol0[e]
+            bulk_visc_energy[e] -= q_work * vol0[e]
 
             dev_stress[e, 0] = txx; dev_stress[e, 1] = tyy; dev_stress[e, 2] = tzz
             dev_stress[e, 3] = txy; dev_stress[e, 4] = tyz; dev_stress[e, 5] = tzx
@@ -220,7 +225,8 @@ def element_pass(x, v, conn, material, mp, vol0, vol, dev_stress, pressure, plas
                 # its force is -hg_node + hg_tensor b / V (hex8.viscous_hourglass), so the tensor part
                 # joins the stress: T = sigma - hg_tensor / V
                 coefficient = 0.25 * hourglass_coef * rho * c * np.cbrt(volume * volume)
-                hourglass_energy[e] += viscous_hourglass(xe, ve, L, coefficient, hg_tensor, hg_node) * dt_old
+                hourglass_energy[e] += viscous_hourglass(xe, ve, L, coefficient, hg_tensor, hg_node,
+                                                         hourglass_previous, e) * dt_old
                 T00 -= hg_tensor[0, 0] * inv_volume; T01 -= hg_tensor[0, 1] * inv_volume
                 T02 -= hg_tensor[0, 2] * inv_volume; T10 -= hg_tensor[1, 0] * inv_volume
                 T11 -= hg_tensor[1, 1] * inv_volume; T12 -= hg_tensor[1, 2] * inv_volume
@@ -229,6 +235,8 @@ def element_pass(x, v, conn, material, mp, vol0, vol, dev_stress, pressure, plas
             else:
                 for a in range(8):
                     hg_node[0, a] = 0.0; hg_node[1, a] = 0.0; hg_node[2, a] = 0.0
+                for k in range(12):
+                    hourglass_previous[e, k] = 0.0
             for a in range(8):
                 bx = b[0, a]; by = b[1, a]; bz = b[2, a]
                 element_forces[e, a, 0] = -(T00 * bx + T01 * by + T02 * bz) - hg_node[0, a]

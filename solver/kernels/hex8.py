@@ -21,6 +21,9 @@ HOURGLASS_BASE = np.array([
     [-1, 1, -1, 1, 1, -1, 1, -1]], dtype=np.float64)
 
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}   # no 'nnan'/'ninf': the watchdog needs NaN checks
+# The small helpers below (_fb, _face_cross2, _mode_dots, ...) are plain njit functions that LLVM
+# inlines; numba-level inline="always" at their ~50 call sites gave the same code but took the cold
+# compile of the cycle from 30 s to 48 s.
 
 
 @numba.njit(fastmath=FASTMATH, cache=True)
@@ -140,8 +143,11 @@ def _spread_modes(g, i, q0, q1, q2, q3):
 
 
 @numba.njit(fastmath=FASTMATH, cache=True)
-def _mode_row(ve, i, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32):
-    """Velocity row i of viscous_hourglass: q_mi, then P[i, :] and g[i, :]; returns sum_m q_mi^2."""
+def _mode_row(ve, i, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32,
+              previous, e):
+    """Velocity row i of viscous_hourglass: q_mi, then P[i, :] and g[i, :]. previous[e, 4i+m]
+    holds the mode force c q_mi of the last cycle and is replaced by this cycle's. Returns
+    (sum_m q_mi^2, sum_m previous_mi q_mi)."""
     h0, h1, h2, h3 = _mode_dots(ve, i)
     Li0 = L[i, 0]; Li1 = L[i, 1]; Li2 = L[i, 2]
     q0 = h0 - (X00 * Li0 + X01 * Li1 + X02 * Li2)
@@ -149,15 +155,18 @@ def _mode_row(ve, i, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X2
     q2 = h2 - (X20 * Li0 + X21 * Li1 + X22 * Li2)
     q3 = h3 - (X30 * Li0 + X31 * Li1 + X32 * Li2)
     c0 = coefficient * q0; c1 = coefficient * q1; c2 = coefficient * q2; c3 = coefficient * q3
+    k = 4 * i
+    cross = previous[e, k] * q0 + previous[e, k + 1] * q1 + previous[e, k + 2] * q2 + previous[e, k + 3] * q3
+    previous[e, k] = c0; previous[e, k + 1] = c1; previous[e, k + 2] = c2; previous[e, k + 3] = c3
     P[i, 0] = c0 * X00 + c1 * X10 + c2 * X20 + c3 * X30
     P[i, 1] = c0 * X01 + c1 * X11 + c2 * X21 + c3 * X31
     P[i, 2] = c0 * X02 + c1 * X12 + c2 * X22 + c3 * X32
     _spread_modes(g, i, c0, c1, c2, c3)
-    return q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3
+    return q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3, cross
 
 
 @numba.njit(inline="always", fastmath=FASTMATH, cache=True)
-def viscous_hourglass(xe, ve, L, coefficient, P, g):
+def viscous_hourglass(xe, ve, L, coefficient, P, g, previous, e):
     """Flanagan-Belytschko viscous hourglass (FB 1981 eq. 3.19-3.21) without forming gamma.
 
     With gamma_ma = h_ma - (1/V) sum_j X_mj b_ja, X_mj = h_m . x_j, and sum_a b_ja v_ia = V L_ij
@@ -167,22 +176,30 @@ def viscous_hourglass(xe, ve, L, coefficient, P, g):
         f_ia = -g[i, a] + (1/V) sum_j P[i, j] b_ja,  g[i, a] = c sum_m q_mi h_ma,  P[i, j] = c sum_m q_mi X_mj,
     i.e. a per-node term plus a (non-symmetric) stress-like term that joins sigma b. This is the
     same force as the gamma form up to rounding, at about a third of its operations.
-    Fills P and g; returns the dissipated power c sum |q|^2 [W].
+    Fills P and g; returns the work rate to book over the step ending now [W]: the trapezoid
+    1/2 (f_{n-1} + f_n) . v_{n-1/2}, i.e. 1/2 sum (c_{n-1} q_{n-1} + c q) . q, which is what the
+    central-difference kinetic energy sees (a viscous force lags half a step; booking only
+    c |q|^2 overstates the dissipation when hourglass modes are damped within a few cycles).
+    `previous` (ne, 12) keeps each element's mode forces c q for the next cycle.
     """
     X00, X10, X20, X30 = _mode_dots(xe, 0)
     X01, X11, X21, X31 = _mode_dots(xe, 1)
     X02, X12, X22, X32 = _mode_dots(xe, 2)
     # one row i of velocities at a time, with constant i (keeps every index a constant)
-    power = (_mode_row(ve, 0, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32)
-             + _mode_row(ve, 1, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32)
-             + _mode_row(ve, 2, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32))
-    return coefficient * power
+    s0, r0 = _mode_row(ve, 0, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32,
+                       previous, e)
+    s1, r1 = _mode_row(ve, 1, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32,
+                       previous, e)
+    s2, r2 = _mode_row(ve, 2, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32,
+                       previous, e)
+    return 0.5 * (coefficient * (s0 + s1 + s2) + (r0 + r1 + r2))
 
 
 @numba.njit(inline="always", fastmath=FASTMATH, cache=True)
 def add_viscous_hourglass(xe, ve, b, inv_volume, coefficient, fe):
     """Add the viscous hourglass forces of viscous_hourglass to fe (the element pass folds P
-    into its stress instead); returns the power. For checks and probes."""
+    into its stress instead); returns c sum |q|^2 (no previous cycle). For checks and probes."""
+    previous = np.zeros((1, 12))
     L = stack_array_3x3()
     P = stack_array_3x3()
     g = stack_array_3x8()
@@ -191,7 +208,7 @@ def add_viscous_hourglass(xe, ve, b, inv_volume, coefficient, fe):
             L[i, j] = 0.0
             for a in range(8):
                 L[i, j] += ve[i, a] * b[j, a] * inv_volume
-    power = viscous_hourglass(xe, ve, L, coefficient, P, g)
+    power = 2.0 * viscous_hourglass(xe, ve, L, coefficient, P, g, previous, 0)
     for i in range(3):
         for a in range(8):
             fe[i, a] += inv_volume * (P[i, 0] * b[0, a] + P[i, 1] * b[1, a] + P[i, 2] * b[2, a]) - g[i, a]

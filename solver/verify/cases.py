@@ -34,6 +34,7 @@ class VerifyResult:
     absolute: bool = False
     detail: str = ""
     extra: dict = field(default_factory=dict)
+    quantity: str = ""          # which measurement of the case (a case may check several)
 
     def as_dict(self) -> dict:
         d = asdict(self)
@@ -178,7 +179,7 @@ def rigid_rotation() -> list[VerifyResult]:
         dt_old = dt if step > 0 else 0.0     # the initial stress is the stress at t = 0
         element_pass(m.x, m.v, m.conn, m.material, m.mat_params, m.vol0, m.vol, m.dev_stress, m.pressure,
                      m.plastic_strain, m.energy, m.temperature, m.alive, m.bulk_visc_energy, m.hourglass_energy,
-                     m.element_forces, dt_old, m.hourglass_coef, m.q_quadratic, m.q_linear,
+                     m.element_forces, m.hourglass_previous, m.bulk_visc_previous, dt_old, m.hourglass_coef, m.q_quadratic, m.q_linear,
                      sim.chunk_dt, sim.chunk_dt_element, sim.chunk_died)
         target = centre + X @ rotation(total * (step + 1) / n_steps).T
         m.v[:] = (target - m.x) / dt
@@ -187,7 +188,7 @@ def rigid_rotation() -> list[VerifyResult]:
     # one more element pass brings the stress to the final configuration
     element_pass(m.x, m.v, m.conn, m.material, m.mat_params, m.vol0, m.vol, m.dev_stress, m.pressure,
                  m.plastic_strain, m.energy, m.temperature, m.alive, m.bulk_visc_energy, m.hourglass_energy,
-                 m.element_forces, dt, m.hourglass_coef, m.q_quadratic, m.q_linear,
+                 m.element_forces, m.hourglass_previous, m.bulk_visc_previous, dt, m.hourglass_coef, m.q_quadratic, m.q_linear,
                  sim.chunk_dt, sim.chunk_dt_element, sim.chunk_died)
     R = rotation(total)
     S0 = _tensor(s0)
@@ -323,30 +324,35 @@ def johnson_cook_1006() -> list[VerifyResult]:
 
 # ------------------------------------------------------------------------------------------
 def energy_conservation() -> list[VerifyResult]:
-    """A free elastic steel block vibrating in a deformation mode, bulk viscosity off:
-    |energy balance error| < 1e-3 over 1e4 cycles (solver_anchors §5.5); hourglass energy,
-    counted in the balance, stays under 10 % of internal energy."""
-    mesh = box(5, 5, 5, 5e-3, 5e-3, 5e-3, perturb=0.15, seed=11)
+    """An elastic steel column vibrating freely in its first longitudinal mode (free ends, roller
+    sides), bulk viscosity off: |energy balance error| < 1e-3 over 1e4 cycles (solver_anchors
+    §5.5). The mode is resolved by the mesh, so hourglass control has little to damp; its energy,
+    counted in the balance, is reported against the internal energy (must stay under 10 %)."""
+    n, h = 40, 1e-3
+    mesh = box(3, 3, n, 3 * h, 3 * h, n * h, perturb=0.1, seed=11)
     model = _model(mesh, STEEL_ELASTIC)
     model.q_quadratic = 0.0
     model.q_linear = 0.0
-    xc = model.x0 - model.x0.mean(axis=0)
-    A = np.array([[1.0, 0.4, 0.0], [0.4, -0.5, 0.2], [0.0, 0.2, -0.5]]) * 2000.0    # symmetric: no spin
-    model.v[:] = xc @ A.T
+    ns = mesh.node_sets
+    model.symmetry_plane(np.concatenate([ns["xmin"], ns["xmax"]]), 0)
+    model.symmetry_plane(np.concatenate([ns["ymin"], ns["ymax"]]), 1)
+    z = model.x0[:, 2]
+    model.set_velocity(np.arange(model.n_nodes), np.stack([0 * z, 0 * z, 2.0 * np.cos(np.pi * z / (n * h))], axis=1))
     sim = Simulation(model, max_energy_error=None)
     sim.start()
     worst = 0.0
     peak_internal = 0.0
-    hourglass = 0.0
     for _ in range(50):
         sim._cycles(200, math.inf)
         a = sim.audit()
         worst = max(worst, abs(a.balance_error))
         peak_internal = max(peak_internal, a.internal)
-        hourglass = a.hourglass
+    ratio = a.hourglass / peak_internal
     return [_below("energy-conservation", worst, 1e-3, "|balance error|",
-                   detail=f"{sim.steps} cycles; hourglass/peak internal {hourglass / peak_internal:.1e}",
-                   cycles=sim.steps, hourglass_ratio=hourglass / peak_internal)]
+                   detail=f"{sim.steps} cycles; hourglass/peak internal energy {ratio:.1e}",
+                   cycles=sim.steps, hourglass_ratio=ratio),
+            _below("energy-conservation-hourglass", ratio, 0.10, "hourglass / peak internal energy",
+                   detail="perturbed 3x3x40 mesh, first longitudinal mode")]
 
 
 # ------------------------------------------------------------------------------------------
@@ -402,5 +408,6 @@ def run_case(name: str) -> list[VerifyResult]:
     results = CASES[name]()
     wall = time.perf_counter() - start
     for r in results:
-        r.wall_s = wall / len(results)
+        r.wall_s = wall
+        r.quantity, r.name = r.name, name
     return results

@@ -81,3 +81,15 @@ def test_compare_draws_both_cases_on_one_plot(tmp_path):
     written = compare_cases(cases, tmp_path / "compare")
     svg = next(p for p in written if p.name == "compare_stressed_zone.svg").read_text()
     assert "7N6" in svg and "VMAX-5.45" in svg.upper()
+
+
+def test_woundsim_run_small_7n6_scene(tmp_path):
+    """The issue's check: a small coarse 7N6 scene from `woundsim run` with every file."""
+    scene = tmp_path / "7n6.yaml"
+    scene.write_text("title: 7N6 coarse\nprojectile: 7n6\nimpact_velocity_m_s: 918\npreset: preview\n"
+                     "block: {length_mm: 40, width_mm: 20, height_mm: 20}\nend_time_ms: 0.015\n")
+    out = tmp_path / "7n6"
+    proc = subprocess.run([sys.executable, "-m", "woundsim", "run", str(scene), "-o", str(out)],
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    _check_case_folder(out, "7N6")
