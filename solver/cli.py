@@ -40,6 +40,16 @@ def add_solver_commands(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--out", default="compare", help="folder for the comparison plots")
     p.set_defaults(func=_compare)
 
+    p = sub.add_parser("study", help="convergence studies")
+    study_sub = p.add_subparsers(dest="study_what", required=True)
+    a = study_sub.add_parser("accuracy", help="run a scene at several presets: error against wall time")
+    a.add_argument("scene")
+    a.add_argument("--presets", default="preview,standard,fine", help="comma-separated presets, coarse to fine")
+    a.add_argument("-o", "--out", required=True)
+    a.add_argument("--threads", type=int, default=None)
+    a.add_argument("--json", action="store_true")
+    a.set_defaults(func=_study_accuracy)
+
     p = sub.add_parser("bullets", help="list the projectile library with masses")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_bullets)
@@ -192,4 +202,29 @@ def _compare(args) -> int:
                    else f"stops at {h.get('depth_of_penetration_mm')} mm")
         print(f"  {name:24s} {outcome}; max stressed zone {h.get('max_stressed_zone_diameter_mm')} mm")
     print(f"comparison plots: {', '.join(str(p) for p in written)}")
+    return 0
+
+
+def _study_accuracy(args) -> int:
+    from pathlib import Path
+
+    from solver.presets import PRESETS
+    from solver.scene import SceneError, load_scene
+    from solver.study import accuracy_study, format_rows
+    presets = [p.strip() for p in args.presets.split(",") if p.strip()]
+    unknown = [p for p in presets if p not in PRESETS]
+    if unknown:
+        print(f"unknown preset(s): {', '.join(unknown)}; known: {', '.join(PRESETS)}", file=sys.stderr)
+        return 2
+    try:
+        scene = load_scene(args.scene)
+    except (SceneError, OSError, ValueError) as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    result = accuracy_study(scene, presets, Path(args.out), args.threads)
+    if args.json:
+        print(json.dumps({"rows": result["rows"]}, indent=2))
+    else:
+        print(format_rows(result))
+        print(f"written: {args.out}/accuracy_study.csv, .md, .json, .png, .svg")
     return 0

@@ -28,7 +28,9 @@ from solver.scene import Scene
 
 # measured on the 2-core project machine (see README "Speed"), gelatin block, full cycle
 DEFAULT_COST = {"ns_per_element_cycle_1_thread": 260.0, "ns_per_element_cycle_2_threads": 150.0,
-                "contact_ns_per_step": 2.0e5, "source": "woundsim bench kernel, 100k elements, 2026-12-12"}
+                "contact_ns_per_step": 2.0e5,      # contact pass and loop overhead per cycle (small cases)
+                "fixed_s": 6.0,                    # mesh, plots and files of one case (preview BB: 5-8 s)
+                "source": "woundsim bench kernel, 100k elements, and preview BB runs, 2026-12-12"}
 PONCELET_CD, PONCELET_R = 0.4, 1.95e6     # [D] fitted to the FBI BB standard (see the docstring)
 GEL_DENSITY, GEL_C0, GEL_S = 1030.0, 1520.0, 2.0
 STEEL_WAVE_SPEED = 5900.0                 # dilatational wave speed of steel, sqrt((K + 4G/3)/rho)
@@ -115,7 +117,7 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
         dt = stable_time_step(scene, name, effects.rigid_projectile)
         steps = int(math.ceil(t_end / dt))
         deformable = 0 if effects.rigid_projectile else projectile
-        wall = steps * ((elements + deformable) * ns * 1e-9 + cost["contact_ns_per_step"] * 1e-9)
+        wall = cost["fixed_s"] + steps * ((elements + deformable) * ns * 1e-9 + cost["contact_ns_per_step"] * 1e-9)
         presets[name] = {"elements": int(elements + projectile), "gel_elements": int(elements),
                          "nodes": int(nodes), "steps": steps, "time_step_s": dt,
                          "element_size_mm": finest * 1e3, "predicted_wall_s": wall}

@@ -38,6 +38,24 @@ CORNER_NEIGHBOURS = np.array(
 _CHUNK = 1 << 18
 
 
+def boundary_face_index(quads: np.ndarray) -> np.ndarray:
+    """Indices (ascending) of the quads whose node set appears exactly once in `quads`.
+
+    Vectorised: each face gets a key of its 4 sorted node indices, held exactly by two int64
+    keys; one lexsort brings equal keys together. Faces shared by three or more elements
+    (non-manifold) count as interior."""
+    key = np.sort(quads, axis=1).astype(np.int64)
+    high = (key[:, 0] << 32) | key[:, 1]
+    low = (key[:, 2] << 32) | key[:, 3]
+    order = np.lexsort((low, high))
+    high, low = high[order], low[order]
+    same_as_next = (high[1:] == high[:-1]) & (low[1:] == low[:-1])
+    unique = np.ones(len(order), dtype=bool)
+    unique[1:] &= ~same_as_next
+    unique[:-1] &= ~same_as_next
+    return np.sort(order[unique])
+
+
 class MeshError(ValueError):
     """A mesh that the solver cannot run: the message names the element and the check."""
 
@@ -327,17 +345,7 @@ class HexMesh:
                 np.empty((0, 4), np.int32), np.empty(0, np.int32), np.empty(0, np.int8)
             )
         quads = self.elements[:, FACE_NODES].reshape(-1, 4)  # (6 ne, 4), face-major per element
-        key = np.sort(quads, axis=1).astype(np.int64)
-        # Two int64 keys hold the four int32 node indices exactly.
-        high = (key[:, 0] << 32) | key[:, 1]
-        low = (key[:, 2] << 32) | key[:, 3]
-        order = np.lexsort((low, high))
-        high, low = high[order], low[order]
-        same_as_next = (high[1:] == high[:-1]) & (low[1:] == low[:-1])
-        unique = np.ones(len(order), dtype=bool)
-        unique[1:] &= ~same_as_next
-        unique[:-1] &= ~same_as_next
-        face_index = np.sort(order[unique])
+        face_index = boundary_face_index(quads)
         return BoundaryFaces(
             quads=np.ascontiguousarray(quads[face_index], dtype=np.int32),
             element=(face_index // 6).astype(np.int32),

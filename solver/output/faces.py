@@ -6,15 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-# The 6 quad faces of a VTK_HEXAHEDRON, each listed counter-clockwise seen from outside (outward normal).
-HEX_FACES = np.array([
-    [0, 3, 2, 1],  # zeta = -1
-    [4, 5, 6, 7],  # zeta = +1
-    [0, 1, 5, 4],  # eta = -1
-    [1, 2, 6, 5],  # xi = +1
-    [2, 3, 7, 6],  # eta = +1
-    [3, 0, 4, 7],  # xi = -1
-])
+from solver.mesh.hexmesh import FACE_NODES as HEX_FACES, boundary_face_index  # outward-wound local faces
 
 
 def _faces_of(elements: np.ndarray, element_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -34,17 +26,7 @@ def outer_faces(elements: np.ndarray, alive: np.ndarray | None = None) -> tuple[
     faces, owners = _faces_of(np.asarray(elements, np.int64), ids)
     if len(faces) == 0:
         return faces.reshape(0, 4), owners
-    key = np.sort(faces, axis=1)
-    # Two 64-bit keys hold the 4 sorted node ids (each < 2^32) exactly; lexsort groups equal faces.
-    hi = (key[:, 0] << 32) | key[:, 1]
-    lo = (key[:, 2] << 32) | key[:, 3]
-    order = np.lexsort((lo, hi))
-    hi, lo = hi[order], lo[order]
-    same_as_next = (hi[1:] == hi[:-1]) & (lo[1:] == lo[:-1])
-    shared = np.zeros(len(order), bool)
-    shared[1:] |= same_as_next
-    shared[:-1] |= same_as_next
-    keep = np.sort(order[~shared])  # back to element order: neighbouring faces stay together on disk
+    keep = boundary_face_index(faces)   # element order: neighbouring faces stay together on disk
     return faces[keep], owners[keep]
 
 
