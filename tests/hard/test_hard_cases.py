@@ -1,0 +1,193 @@
+"""Numerical hard cases of issue #8: each case runs the real solver (`run_case`) and every gate of
+the issue is its own test, so a gate that a case fails does not hide the gates it passes.
+
+Default suite: the small variant of every case (short block, preview preset, tens of µs; a few
+seconds each once numba's cache is warm) and the 1-vs-2-thread check of two representative
+cases. `pytest -m slow`: the same gates on the full variants and the thread check of every small
+variant.
+
+A (case, gate) that fails because of a solver shortcoming measured on the small variant is
+marked xfail(strict=True) in KNOWN_FAILURES with the measured figure: it turns into a failure
+the moment the solver is fixed, so the mark is then removed. Thresholds are the issue's and are
+never loosened here.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numba
+import numpy as np
+import pytest
+
+from hard_cases import (BY_NAME, CASES, MAX_BALANCE_ERROR, MAX_HOURGLASS_FRACTION, MAX_PENETRATION_RATIO,
+                        MIN_DT_FRACTION, health, max_edge_aspect, nonfinite_arrays, run_hard)
+from solver.simulation import WatchdogError
+
+# (case, variant, gate) -> what was measured (small variants, preview preset, 1 thread; issue #8
+# note to the lead). Full variants carry a mark only where one was measured.
+_PEN = ("measured {:.3f} (gate 0.2): the worst depth is reached within the first few contact "
+        "steps; see issue #8 note")
+_HG = "measured hourglass / internal work {:.3f} (gate 0.1){}; see issue #8 note"
+KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
+    ("7n6_1500", "small", "penetration"): _PEN.format(0.245),
+    ("7n6_1500", "small", "hourglass"): _HG.format(0.695, ", mostly in the deforming steel core and lead"),
+    ("oblique_45", "small", "penetration"): _PEN.format(0.500),
+    ("oblique_45", "small", "hourglass"): _HG.format(0.646, " in the gel"),
+    ("side_on_90", "small", "penetration"): _PEN.format(0.455),
+    ("spin_yaw_5", "small", "penetration"): _PEN.format(0.490),
+    ("spin_yaw_5", "small", "hourglass"): _HG.format(0.220, " in the gel"),
+    ("lead_sphere_1000", "small", "penetration"): _PEN.format(0.209),
+    ("lead_sphere_1000", "small", "hourglass"): _HG.format(1.40, ", 30.7 J of hourglass against 4.8 J internal "
+                                                                 "in the lead (quarter model)"),
+    ("short_block_exit", "small", "penetration"): _PEN.format(0.424),
+    ("short_block_exit", "small", "hourglass"): _HG.format(0.183, " in the gel"),
+    ("graded_ar10", "small", "penetration"): _PEN.format(0.294),
+    ("graded_ar10", "small", "hourglass"): _HG.format(0.223, " in the gel"),
+    ("long_2ms", "small", "hourglass"): _HG.format(0.201, " in the gel, steady from 0.5 to 2 ms"),
+    # the one full variant measured so far (10 s)
+    ("short_block_exit", "full", "penetration"): _PEN.format(0.476),
+    ("short_block_exit", "full", "hourglass"): _HG.format(0.155, " in the gel"),
+}
+# thread checks in the default suite: a rigid bullet in a full 3D model (spin, contact, rigid
+# body) and a deformable one (metal plasticity, thousands of steps)
+DEFAULT_DETERMINISM = ("spin_yaw_5", "7n6_1500")
+
+
+def _params(gate: str, variants=("small", "full")):
+    out = []
+    for variant in variants:
+        for case in CASES:
+            marks = [pytest.mark.slow] if variant == "full" else []
+            reason = KNOWN_FAILURES.get((case.name, variant, gate))
+            if reason:
+                marks.append(pytest.mark.xfail(strict=True, reason=reason))
+            out.append(pytest.param((case.name, variant), id=f"{case.name}-{variant}", marks=marks))
+    return out
+
+
+@pytest.fixture(scope="module")
+def run(request, tmp_path_factory):
+    """One run of a (case, variant) at 1 thread, shared by all gate tests of that case (pytest
+    groups the tests by this module-scoped parameter, so one run is alive at a time)."""
+    name, variant = request.param
+    folder = tmp_path_factory.mktemp(f"{name}-{variant}")
+    r = run_hard(BY_NAME[name], variant, folder, threads=1)
+    print(f"\n[hard case] {health(r)}")
+    return r
+
+
+def _parametrize(gate: str):
+    return pytest.mark.parametrize("run", _params(gate), indirect=True, scope="module")
+
+
+@_parametrize("finite")
+def test_no_nan_or_inf_anywhere(run):
+    bad = nonfinite_arrays(run)
+    if run.case_model.rigid is not None and not np.isfinite(run.case_model.rigid.state).all():
+        bad.append("rigid.state")
+    assert not bad, f"non-finite values in {bad}"
+    h = run.summary["headline"]
+    for key in ("max_energy_balance_error", "hourglass_to_internal_work", "max_penetration_to_element_size",
+                "max_depth_mm", "energy_deposited_J"):
+        assert h[key] is not None, f"headline {key} is missing (a NaN or Inf is reported as null)"
+
+
+@_parametrize("energy_balance")
+def test_energy_balance_error_below_2_percent(run):
+    worst = run.summary["headline"]["max_energy_balance_error"]
+    assert np.abs(run.histories["energy_balance_error"]).max() == pytest.approx(worst, abs=1e-5)
+    assert worst < MAX_BALANCE_ERROR, f"energy balance error {worst:.2%}"
+
+
+@_parametrize("hourglass")
+def test_hourglass_energy_below_10_percent_of_internal(run):
+    # gated against all internal work done, live + eroded internal energy (headline
+    # hourglass_to_internal_work), not the live internal energy alone: the gel's internal energy
+    # lives mostly in the channel elements that erode (solver/case_recorder.py, issues #3/#8)
+    ratio = run.summary["headline"]["hourglass_to_internal_work"]
+    assert ratio < MAX_HOURGLASS_FRACTION, f"hourglass / internal work {ratio:.3f}"
+
+
+@_parametrize("penetration")
+def test_no_projectile_node_deeper_than_20_percent_of_the_element(run):
+    ratio = run.summary["headline"]["max_penetration_to_element_size"]
+    assert ratio == pytest.approx(run.sim.max_penetration_ratio, abs=1e-4)
+    assert ratio < MAX_PENETRATION_RATIO, f"worst penetration / element size {ratio:.3f}"
+
+
+@_parametrize("time_step")
+def test_time_step_stays_above_1_percent_of_initial(run):
+    dt = run.histories["time_step"]
+    dt0 = run.sim.dt_initial
+    assert dt0 is not None and dt0 > 0.0
+    assert dt[0] == dt0                           # the first sample is taken after the first cycle
+    assert dt.min() >= MIN_DT_FRACTION * dt0, f"time step fell to {dt.min() / dt0:.2%} of its initial value"
+    assert run.sim.dt_floor_fraction == MIN_DT_FRACTION     # and the watchdog would have stopped it there
+
+
+@_parametrize("setup")
+def test_case_is_as_hard_as_it_claims(run):
+    """The scene does what the case is about (it reached its end, it hit the gel, it exited, the
+    mesh is graded, the planner decisions it relies on held)."""
+    case, variant, s = run.case, run.variant, run.summary
+    scene = case.scene_dict(variant)
+    if scene.get("end_time_ms") is not None:
+        assert run.sim.time >= scene["end_time_ms"] * 1e-3 * (1 - 1e-9), s["timings"]["stop_reason"]
+    assert s["headline"]["max_depth_mm"] > 5.0, "the projectile did not get into the gel"
+    decisions = {e["name"]: e["value"] for e in s["effects"]}
+    for name, value in case.effects.items():
+        assert decisions[name] == value, (name, decisions[name])
+    if case.exit_flight_ms is not None:
+        h = s["headline"]
+        assert h["exited"] and h["exit_velocity_m_s"] > 0.0, h
+        flight = run.sim.time * 1e3 - h["exit_time_ms"]
+        assert flight >= case.exit_flight_ms[0 if variant == "small" else 1], f"flew {flight:.3f} ms after exit"
+        assert np.linalg.norm([run.histories[k][-1] for k in ("bullet_vx", "bullet_vy", "bullet_vz")]) > 0.5 * \
+            h["exit_velocity_m_s"], "the projectile slowed down in free flight"
+    if case.min_edge_aspect is not None:
+        aspect = max_edge_aspect(run.model, run.case_model.gel_element_ids)
+        assert aspect >= case.min_edge_aspect, f"gel mesh aspect ratio only {aspect:.2f}"
+
+
+# ------------------------------------------------------------------------------- 1 vs 2 threads
+_STATE = ("x", "v", "dev_stress", "pressure", "plastic_strain", "energy", "alive", "hourglass_energy",
+          "bulk_visc_energy", "temperature")
+
+
+def _determinism_params():
+    return [pytest.param(c.name, id=c.name, marks=[] if c.name in DEFAULT_DETERMINISM else [pytest.mark.slow])
+            for c in CASES]
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 numba threads")
+@pytest.mark.parametrize("name", _determinism_params())
+def test_one_and_two_threads_bitwise_identical(name, tmp_path):
+    a = run_hard(BY_NAME[name], "small", tmp_path / "t1", threads=1)
+    b = run_hard(BY_NAME[name], "small", tmp_path / "t2", threads=2)
+    assert a.summary["timings"]["threads"] == 1 and b.summary["timings"]["threads"] == 2
+    assert a.sim.steps == b.sim.steps and a.sim.time == b.sim.time
+    assert a.sim.eroded_count == b.sim.eroded_count
+    assert a.histories.keys() == b.histories.keys()
+    different = [k for k in a.histories if not np.array_equal(a.histories[k], b.histories[k], equal_nan=True)]
+    different += [f"model.{k}" for k in _STATE
+                  if not np.array_equal(getattr(a.model, k), getattr(b.model, k), equal_nan=True)]
+    if a.case_model.rigid is not None:
+        if not np.array_equal(a.case_model.rigid.state, b.case_model.rigid.state, equal_nan=True):
+            different.append("rigid.state")
+    assert not different, f"1 and 2 threads differ in {different}"
+    assert a.summary["headline"] == b.summary["headline"]
+    assert a.summary["histories"] == b.summary["histories"]
+
+
+# ------------------------------------------------------------------------------- default preset
+@pytest.mark.xfail(strict=True, raises=WatchdogError,
+                   reason="measured: the watchdog stops the run, energy balance error +35.8 % at 0.0118 ms "
+                          "(step 2921), last time-step element 3343 (steel-1006); see issue #8 note")
+def test_7n6_at_1500_m_s_runs_at_the_standard_preset(tmp_path):
+    """The 7N6 at 1500 m/s deforms (planner); at the scene's default preset its small variant must
+    still run to the end within the energy gate."""
+    base = BY_NAME["7n6_1500"]
+    case = dataclasses.replace(base, name="7n6_1500_standard", small={**base.small, "preset": "standard"})
+    r = run_hard(case, "small", tmp_path, threads=1)
+    assert r.summary["headline"]["max_energy_balance_error"] < MAX_BALANCE_ERROR
+    assert not nonfinite_arrays(r)
