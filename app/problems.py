@@ -5,7 +5,9 @@ Validation problems carry an `errors` member: `[{"field": "inputs.block.width_mm
 """
 from __future__ import annotations
 
+import functools
 import logging
+import re
 import uuid
 from typing import Any
 
@@ -63,6 +65,41 @@ class _Errors:
         return self._errors
 
 
+@functools.cache
+def _scene_fields() -> frozenset[str]:
+    """Dotted names of the scene's fields, nested models one level down (`block.width_mm`)."""
+    from pydantic import BaseModel
+    from solver.scene import Scene
+    names = set()
+    for name, f in Scene.model_fields.items():
+        names.add(name)
+        if isinstance(f.annotation, type) and issubclass(f.annotation, BaseModel):
+            names.update(f"{name}.{sub}" for sub in f.annotation.model_fields)
+    return frozenset(names)
+
+
+_FIELD_TOKEN = re.compile(r"(?<![\w.])[a-z][a-z0-9_]*(?:\.[a-z][a-z0-9_]*)*")
+
+
+def name_scene_fields(errors: list[dict]) -> list[dict]:
+    """A rule on the whole scene (`block.width_mm and block.height_mm must be at least twice the projectile
+    diameter (11.2 mm)`) is reported by pydantic on the scene itself; give it to each field its message names,
+    so `errors[].field` says which input to change. Only names with an underscore count (`block` alone is
+    also an ordinary word)."""
+    out = []
+    for e in errors:
+        field = e.get("field", "")
+        if field in ("inputs", "(scene)") and e.get("type") == "value_error":
+            prefix = "inputs." if field == "inputs" else ""
+            named = [t for t in dict.fromkeys(_FIELD_TOKEN.findall(str(e.get("message", ""))))
+                     if "_" in t and t in _scene_fields()]
+            if named:
+                out.extend({**e, "field": prefix + t} for t in named)
+                continue
+        out.append(e)
+    return out
+
+
 def field_errors(raw: list[dict]) -> list[dict]:
     """FastAPI's error list (loc starts with body/query/path/header) → [{field, message, type, in}]."""
     where, stripped = [], []
@@ -74,7 +111,7 @@ def field_errors(raw: list[dict]) -> list[dict]:
     out = describe_validation_error(_Errors(stripped))
     for item, source in zip(out, where):
         item["in"] = source
-    return out
+    return name_scene_fields(out)
 
 
 def invalid(errors: list[dict], detail: str | None = None, status: int = 422) -> Problem:
@@ -102,7 +139,7 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(ValidationError)
     async def _model_validation(request: Request, exc: ValidationError):
-        return _render(request, invalid(describe_validation_error(exc)))
+        return _render(request, invalid(name_scene_fields(describe_validation_error(exc))))
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException):

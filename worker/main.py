@@ -84,6 +84,10 @@ def list_result_files(root: Path) -> list[dict]:
     return out
 
 
+def make_result_dir(out_dir: Path) -> None:
+    out_dir.mkdir(parents=True, exist_ok=True)
+
+
 def _read_summary(out_dir: Path, returned: dict | None) -> dict:
     import json
     path = out_dir / "summary.json"
@@ -208,7 +212,13 @@ class Worker:
         job_id = claim.job_id
         rel_dir = f"{job_id}/attempt-{claim.attempts}-{claim.token[:8]}"
         out_dir = settings.results_dir / rel_dir
-        out_dir.mkdir(parents=True, exist_ok=True)
+        try:
+            make_result_dir(out_dir)
+        except OSError as exc:            # disk full, read-only, permissions: the case cannot start here
+            log.error("slot %d: job %s: cannot create its result folder %s: %s", slot, job_id, out_dir, exc)
+            what = runner.storage_problem(exc) or type(exc).__name__
+            self._fail(slot, claim, "system", f"the result folder could not be created: {what}")
+            return
         log.info("slot %d: job %s attempt %d/%d", slot, job_id, claim.attempts, claim.max_attempts)
 
         recv, send = self.ctx.Pipe(duplex=False)
@@ -319,7 +329,10 @@ class Worker:
                 files = list_result_files(out_dir)
             except Exception as exc:
                 log.exception("slot %d: job %s: result unreadable", slot, job_id)
-                self._fail(slot, claim, "system", f"the result could not be read ({type(exc).__name__})")
+                what = runner.storage_problem(exc)
+                if what is not None:                            # frees the room; never listed
+                    shutil.rmtree(out_dir, ignore_errors=True)
+                self._fail(slot, claim, "system", f"the result could not be read ({what or type(exc).__name__})")
                 return
             if queue.finish(e, job_id, token, result_dir=rel_dir, summary=summary, files=files):
                 log.info("slot %d: job %s successful (%d files)", slot, job_id, len(files))
@@ -334,6 +347,11 @@ class Worker:
             queue.dismiss(e, job_id, token, message=outcome[1] if outcome[1] else "cancelled")
             log.info("slot %d: job %s dismissed", slot, job_id)
             shutil.rmtree(out_dir, ignore_errors=True)
+        elif kind == "storage":
+            log.error("slot %d: job %s: writing the result failed: %s\n%s", slot, job_id, outcome[1], outcome[2])
+            shutil.rmtree(out_dir, ignore_errors=True)     # the partial output: frees the room, is never listed
+            self._fail(slot, claim, "system",
+                       f"the result could not be written: {outcome[1]} in the service's results folder")
         elif kind == "system":
             log.error("slot %d: job %s: solver raised %s\n%s", slot, job_id, outcome[1], outcome[2])
             self._fail(slot, claim, "system",

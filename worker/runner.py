@@ -7,6 +7,8 @@ slot through a one-way pipe of messages:
     ("ok", summary | None)              run finished; summary.json is in out_dir
     ("case", message)                   solver.errors.CaseError: the case itself failed
     ("cancelled", message)              solver.errors.Cancelled after should_cancel() said so
+    ("storage", message, traceback)     a write failed for want of room or a writable disk (ENOSPC, EDQUOT,
+                                        EROFS, EIO): `storage_problem`'s message, without paths
     ("system", message, traceback)      anything else; the traceback is for the worker's log only
 
 If the slot's process dies (SIGKILL), the pipe breaks or the parent pid changes; the next progress
@@ -15,6 +17,7 @@ another worker has taken over.
 """
 from __future__ import annotations
 
+import errno
 import importlib
 import math
 import os
@@ -39,6 +42,23 @@ def load_executor(spec: str) -> Callable[..., Any]:
     if not callable(fn):
         raise TypeError(f"executor {spec!r} is not callable")
     return fn
+
+
+STORAGE_ERRNOS = {errno.ENOSPC: "no space left on device", errno.EDQUOT: "disk quota exceeded",
+                  errno.EROFS: "read-only file system", errno.EIO: "input/output error"}
+
+
+def storage_problem(exc: BaseException | None) -> str | None:
+    """`"no space left on device (ENOSPC)"` when exc (or an exception it was raised from, as writers that wrap
+    OSError do) is a failed write for want of room or a writable disk; None for anything else. The message
+    names no path: it is shown to the user."""
+    seen = 0
+    while exc is not None and seen < 8:
+        if isinstance(exc, OSError) and exc.errno in STORAGE_ERRNOS:
+            return f"{STORAGE_ERRNOS[exc.errno]} ({errno.errorcode[exc.errno]})"
+        exc = exc.__cause__ or exc.__context__
+        seen += 1
+    return None
 
 
 def _plain(value: Any) -> Any:
@@ -109,7 +129,11 @@ def solver_process(job_id: str, inputs: dict, out_dir: str, executor: str, threa
     except CaseError as exc:
         send(("case", str(exc) or "the case could not be simulated"))
     except BaseException as exc:  # noqa: BLE001 - everything else is a system failure
-        send(("system", type(exc).__name__, traceback.format_exc()))
+        what = storage_problem(exc)
+        if what is not None:
+            send(("storage", what, traceback.format_exc()))
+        else:
+            send(("system", type(exc).__name__, traceback.format_exc()))
     finally:
         try:
             conn.close()

@@ -5,10 +5,14 @@ real run writes (summary.json, result.vtkhdf, web/manifest.json + a .vtp, plots/
 start and completion is appended to $WOUNDSIM_TEST_RECORD (one JSON line, O_APPEND), so a test can
 check that no case ran twice.
 
-The scene's `title` steers it: `"chunks=5 dt=0.1 fail=case|system|system-once|write-once"`.
+The scene's `title` steers it: `"chunks=5 dt=0.1 fail=case|system|system-once|write-once|disk-full"`.
+`fail=disk-full` writes part of the result (a .vtp, half of result.vtkhdf) and then fails as a full disk does
+(OSError ENOSPC), while the file `<results folder>/DISK_FULL` says so: it holds the number of result writes
+still to fail (decremented by each), or `always`. Without that file the case runs normally.
 """
 from __future__ import annotations
 
+import errno
 import json
 import os
 import struct
@@ -70,9 +74,16 @@ def run(scene, out_dir: Path, progress, should_cancel, threads: int) -> dict:
         raise RuntimeError("simulated crash with a secret path /srv/secret")
     if fail == "write-once" and first_attempt:
         raise OSError(28, "No space left on device", str(out_dir / "result.vtkhdf"))
+    if fail == "disk-full" and _disk_full(out_dir.parent.parent / DISK_FULL):
+        (out_dir / "web").mkdir(exist_ok=True)
+        (out_dir / "web" / "step_0000.vtp").write_text('<?xml version="1.0"?><VTKFile type="PolyData">')
+        with (out_dir / "result.vtkhdf").open("wb") as fh:
+            fh.write(b"\x89HDF\r\n\x1a\n" + bytes(8))             # the first part went to disk, then:
+            _record("disk-full", out_dir)
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(out_dir / "result.vtkhdf"))
     (out_dir / "web").mkdir(exist_ok=True)
     (out_dir / "plots").mkdir(exist_ok=True)
-    (out_dir / "result.vtkhdf").write_bytes(b"\x89HDF\r\n\x1a\n" + bytes(64))
+    (out_dir / "result.vtkhdf").write_bytes(RESULT_VTKHDF)
     (out_dir / "web" / "step_0000.vtp").write_text(
         '<?xml version="1.0"?><VTKFile type="PolyData" version="1.0"><PolyData></PolyData></VTKFile>')
     (out_dir / "web" / "manifest.json").write_text(json.dumps({"times": [0.0], "files": ["step_0000.vtp"]}))
@@ -90,6 +101,24 @@ def run(scene, out_dir: Path, progress, should_cancel, threads: int) -> dict:
     (out_dir / "summary.json").write_text(json.dumps(summary))
     _record("done", out_dir)
     return summary
+
+
+DISK_FULL = "DISK_FULL"
+RESULT_VTKHDF = b"\x89HDF\r\n\x1a\n" + bytes(64)       # what a complete result.vtkhdf of this executor holds
+
+
+def _disk_full(marker: Path) -> bool:
+    """Whether this result write fails (see the module docstring); one attempt runs at a time per case."""
+    try:
+        left = marker.read_text().strip()
+    except FileNotFoundError:
+        return False
+    if left == "always":
+        return True
+    if int(left) <= 0:
+        return False
+    marker.write_text(str(int(left) - 1))
+    return True
 
 
 def read_record(path: str | Path) -> list[dict]:

@@ -47,6 +47,37 @@ def client_for(settings):
     return TestClient(create_app(settings))
 
 
+def free_port() -> int:
+    import socket
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+class LiveServer:
+    """An app served by a real uvicorn on a free loopback port, in a thread of the test process (so a test can
+    still patch the process it runs in). `with LiveServer(app) as srv: httpx.get(srv.base + "/health")`."""
+
+    def __init__(self, app):
+        import uvicorn
+        self.app = app
+        self.port = free_port()
+        self.base = f"http://127.0.0.1:{self.port}"
+        self.server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=self.port, log_level="warning",
+                                                    timeout_graceful_shutdown=2))
+        self.thread = threading.Thread(target=self.server.run, name=f"uvicorn-{self.port}", daemon=True)
+
+    def __enter__(self) -> "LiveServer":
+        self.thread.start()
+        wait_for(lambda: self.server.started or not self.thread.is_alive(), 30, message="uvicorn to start")
+        assert self.server.started, "uvicorn did not start"
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.server.should_exit = True
+        self.thread.join(15)
+
+
 def run_worker_in_thread(settings, processes: int = 1, **kw):
     """A real Worker (spawned solver processes) in a thread of the test; returns (worker, thread)."""
     from worker.main import Worker

@@ -149,6 +149,61 @@ def test_case_too_large_names_preset_and_block_and_the_limit(tmp_path, fake_esti
         assert q.list_jobs(c.app.state.engine, None)[1] == 1
 
 
+def _out_of_range_cases():
+    from solver.reference.projectiles import CATALOGUE
+    from solver.scene import MAX_IMPACT_VELOCITY_M_S as vmax
+    bullet = CATALOGUE["7n6"]
+    d, length = bullet.diameter * 1e3, bullet.length * 1e3
+    assert 2 * d - 0.4 >= 10 and length > 10, "7n6 no longer fits these cases; pick another bullet"
+    twice_d = f"at least twice the projectile diameter ({2 * d:.3g} mm)"
+    cap = "above this service's limit of 10,000 (WOUNDSIM_MAX_ELEMENTS)"
+    return [
+        pytest.param({"impact_velocity_m_s": 0}, {"inputs.impact_velocity_m_s": "greater than 0"}, id="velocity-0"),
+        pytest.param({"impact_velocity_m_s": -120.0}, {"inputs.impact_velocity_m_s": "greater than 0"},
+                     id="velocity-negative"),
+        pytest.param({"impact_velocity_m_s": vmax + 0.5}, {"inputs.impact_velocity_m_s": f"less than or equal to "
+                                                                                         f"{vmax:g}"},
+                     id="velocity-above-max"),
+        pytest.param({"projectile": "7n6", "block": {"length_mm": 60, "width_mm": 2 * d - 0.4, "height_mm": 60}},
+                     {"inputs.block.width_mm": twice_d, "inputs.block.height_mm": twice_d}, id="block-narrower-than-bullet"),
+        pytest.param({"projectile": "7n6", "block": {"length_mm": 10, "width_mm": 40, "height_mm": 40}},
+                     {"inputs.block.length_mm": f"at least the projectile length ({length:.3g} mm)"},
+                     id="block-shorter-than-bullet"),
+        pytest.param({"projectile": {"type": "sphere", "diameter_mm": 30}, "block": {"length_mm": 40, "width_mm": 40,
+                                                                                     "height_mm": 40}},
+                     {"inputs.block.width_mm": "diameter (60 mm)", "inputs.block.height_mm": "diameter (60 mm)"},
+                     id="sphere-wider-than-block"),
+        pytest.param({"projectile": "9mm-nope"}, {"inputs.projectile.id": "allowed: " + ", ".join(sorted(CATALOGUE))},
+                     id="unknown-bullet"),
+        pytest.param({"projectile": {"type": "library", "id": "7N6"}},
+                     {"inputs.projectile.id": "allowed: " + ", ".join(sorted(CATALOGUE))}, id="unknown-bullet-id"),
+        pytest.param({"preset": "standard"}, {"inputs.preset": cap, "inputs.block": cap}, id="elements-over-cap"),
+    ]
+
+
+@pytest.mark.parametrize("changes, limits", _out_of_range_cases())
+def test_out_of_range_scenes_name_the_field_and_the_limit_and_queue_nothing(tmp_path, fake_estimator, changes,
+                                                                              limits):
+    """Issue #8: each out-of-range scene is a 4xx whose errors name the field and, in its message, the limit."""
+    s = make_settings(tmp_path, WOUNDSIM_MAX_ELEMENTS=10_000)           # TINY_SCENE at 'preview' fits, 'standard' not
+    with client_for(s) as c:
+        r = submit(c, **changes)
+        assert 400 <= r.status_code < 500 and r.json()["status"] == r.status_code, r.text
+        by_field = {}
+        for e in r.json()["errors"]:
+            by_field.setdefault(e["field"], []).append(e["message"])
+        assert set(fields(r)) == set(limits), r.json()
+        for field, limit in limits.items():
+            assert any(limit in m for m in by_field[field]), (field, limit, by_field[field])
+        assert all(f in r.json()["detail"] for f in limits) or r.json()["type"].endswith("case-too-large")
+        assert q.list_jobs(engine_of(c), None)[1] == 0                   # nothing queued
+        assert not any(s.results_dir.iterdir())
+        if "inputs.preset" not in limits:                                # the same scene, estimated, names the same
+            est = c.post("/estimates", json={**TINY_SCENE, **changes})
+            assert est.status_code == 422 and set(fields(est)) == {f.removeprefix("inputs.") for f in limits}
+        assert submit(c).status_code == 201                              # the service itself is fine
+
+
 def test_idempotency_key_returns_the_same_job(client):
     h = {"Idempotency-Key": "3f1c7a52-aaaa-4bbb-8ccc-000000000001"}
     a = submit(client, headers=h)
@@ -183,6 +238,70 @@ def test_concurrent_submissions_are_each_accepted_once(client):
         by_case.setdefault(i, set()).add(r.json()["jobID"])
     assert all(len(ids) == 1 for ids in by_case.values()) and len(by_case) == 100
     assert q.list_jobs(engine_of(client), None)[1] == 100
+
+
+def test_100_concurrent_submissions_over_http_each_key_accepted_exactly_once(settings, fake_estimator, monkeypatch):
+    """Issue #8 over real HTTP (uvicorn, SQLite and PostgreSQL): 100 requests at once — 40 with a key of their
+    own, 12 keys sent 4 times with the same body, 6 keys sent twice with different bodies. Every key makes exactly
+    one job; every request with a key's body gets 201 and that key's job; the different body gets 422."""
+    import httpx
+    from service_helpers import LiveServer
+
+    # widen the look-up → insert window, so that requests with one key really race to insert
+    real_find, real_submit, lost_races = q.find_idempotent, q.submit, []
+
+    def slow_find(*a, **kw):
+        found = real_find(*a, **kw)
+        time.sleep(0.05)
+        return found
+
+    def counting_submit(*a, **kw):
+        job, created = real_submit(*a, **kw)
+        if not created:
+            lost_races.append(job["id"])
+        return job, created
+
+    monkeypatch.setattr(q, "find_idempotent", slow_find)
+    monkeypatch.setattr(q, "submit", counting_submit)
+    plan = ([(f"own-{i}", f"own {i}") for i in range(40)]
+            + [(f"shared-{k}", f"shared {k}") for k in range(12) for _ in range(4)]
+            + [(f"clash-{k}", f"clash {k} body {b}") for k in range(6) for b in range(2)])
+    assert len(plan) == 100
+    responses: list = [None] * len(plan)
+    barrier = threading.Barrier(len(plan))
+    with client_for(settings) as c, LiveServer(c.app) as srv, \
+            httpx.Client(base_url=srv.base, timeout=60, limits=httpx.Limits(max_connections=100)) as http:
+        def go(i, key, title):
+            barrier.wait()
+            responses[i] = http.post(EXEC, json={"inputs": {**TINY_SCENE, "title": title}},
+                                     headers={"Idempotency-Key": key})
+
+        threads = [threading.Thread(target=go, args=(i, k, t)) for i, (k, t) in enumerate(plan)]
+        [t.start() for t in threads]
+        [t.join(120) for t in threads]
+        assert all(r is not None for r in responses)
+        by_key: dict = {}
+        for (key, title), r in zip(plan, responses):
+            by_key.setdefault(key, []).append((title, r))
+        for key, got in by_key.items():
+            ok = [(t, r) for t, r in got if r.status_code == 201]
+            ids = {r.json()["jobID"] for _, r in ok}
+            assert len(ids) == 1, (key, [(r.status_code, r.text[:200]) for _, r in got])
+            assert all(r.headers["location"] == f"/jobs/{next(iter(ids))}" for _, r in ok)
+            created = [r for _, r in ok if "idempotent-replayed" not in r.headers]
+            assert len(created) == 1, (key, [dict(r.headers) for _, r in ok])          # accepted exactly once
+            if key.startswith("clash-"):
+                refused = [r for _, r in got if r.status_code != 201]
+                assert len(ok) == 1 and len(refused) == 1 and refused[0].status_code == 422, key
+                assert refused[0].json()["type"] == "urn:woundsim:problem:idempotency-key-reused"
+            else:
+                assert len(ok) == len(got), (key, [(r.status_code, r.text[:200]) for _, r in got])
+        rows, total = q.list_jobs(engine_of(c), None, limit=1000)
+        assert total == len(by_key) == 58
+        assert sorted(r["idempotency_key"] for r in rows) == sorted(by_key)
+        job_of = {r["idempotency_key"]: r["id"] for r in rows}
+        assert all(job_of[k] == got[0][1].json()["jobID"] for k, got in by_key.items() if not k.startswith("clash-"))
+    assert lost_races, "no two requests with one key raced to insert; the test did not exercise the race"
 
 
 # ---- jobs -----------------------------------------------------------------------------------------

@@ -1,18 +1,22 @@
 """Workers against the queue on SQLite and real PostgreSQL: many workers, none runs a case twice, a worker
-killed mid-case loses nothing, SIGTERM releases cleanly, cancel stops the solver, failures are classified."""
+killed mid-case loses nothing, SIGTERM releases cleanly, cancel stops the solver, failures are classified,
+a full disk fails the case clearly and a retry succeeds."""
 from __future__ import annotations
 
+import errno
 import multiprocessing as mp
 import os
 import signal
 import time
+from pathlib import Path
 
 import pytest
 
 from app import queue as q
 from app.db import make_engine, migrate
-from service_helpers import TINY_SCENE, drain, make_settings, run_worker_in_thread, wait_for, worker_env
-from service_executor import read_record
+from service_helpers import (TINY_SCENE, client_for, drain, make_settings, run_worker_in_thread, wait_for,
+                             worker_env)
+from service_executor import DISK_FULL, RESULT_VTKHDF, read_record
 
 
 def submit_scenes(settings, titles, max_attempts=None):
@@ -200,3 +204,117 @@ def test_solver_process_that_dies_is_a_system_failure(sqlite_settings, monkeypat
 def test_worker_uses_spawned_processes(sqlite_settings):
     from worker.main import Worker
     assert Worker(sqlite_settings).ctx.get_start_method() == "spawn"
+
+
+# ---- a result write that fails (disk full) -------------------------------------------------------
+
+EXEC = "/processes/penetration/execution"
+DISK_FULL_ERROR = "the result could not be written: no space left on device (ENOSPC) in the service's results folder"
+RESULT_FILES = {"summary.json", "result.vtkhdf", "web/manifest.json", "web/step_0000.vtp", "plots/depth.png",
+                "plots/depth.svg"}
+
+
+def _files_under(path: Path) -> list[str]:
+    return sorted(p.relative_to(path).as_posix() for p in path.rglob("*") if p.is_file()) if path.exists() else []
+
+
+def test_disk_full_fails_the_job_clearly_keeps_the_store_consistent_and_a_resubmission_succeeds(
+        tmp_path, fake_estimator, monkeypatch):
+    monkeypatch.setattr("worker.main.retry_delay_s", lambda attempts: 0.0)
+    monkeypatch.setenv("WOUNDSIM_TEST_RECORD", str(tmp_path / "record.jsonl"))
+    s = make_settings(tmp_path, WOUNDSIM_MAX_ATTEMPTS=2)
+    scene = {**TINY_SCENE, "title": "fail=disk-full chunks=2 dt=0"}
+    with client_for(s) as c:
+        e = c.app.state.engine
+        (s.results_dir / DISK_FULL).write_text("always")             # every result write fails until freed
+        jid = c.post(EXEC, json={"inputs": scene}, headers={"Idempotency-Key": "disk-1"}).json()["jobID"]
+        drain(s)
+        j = q.get_job(e, jid)
+        # failed for a system reason, after every allowed attempt, with a message a user can act on
+        assert (j["status"], j["failure_kind"], j["attempts"], j["max_attempts"]) == ("failed", "system", 2, 2)
+        assert j["error"] == DISK_FULL_ERROR                          # no traceback, no path, no exception name
+        # consistent: no lease, no result row, no half-written files left on the (full) disk
+        assert (j["lease_token"], j["lease_expires"], j["result_dir"]) == (None, None, None)
+        assert j["finished"] is not None and j["progress"] < 100
+        assert q.get_result(e, jid) is None
+        assert _files_under(s.results_dir / jid) == []
+        assert [ev["event"] for ev in read_record(tmp_path / "record.jsonl")] == ["start", "disk-full"] * 2
+        status = c.get(f"/jobs/{jid}").json()
+        assert status["status"] == "failed" and status["failure"] == {"kind": "system", "message": DISK_FULL_ERROR}
+        r = c.get(f"/jobs/{jid}/results")
+        assert r.status_code == 404 and r.json()["type"].endswith("result-not-ready")
+        assert "no space left on device" in r.json()["detail"]
+        for name in ("result.vtkhdf", "web/step_0000.vtp", "summary.json"):
+            assert c.get(f"/jobs/{jid}/files/{name}").status_code == 404
+        assert c.get("/health").json()["jobs"] == {"accepted": 0, "running": 0}
+
+        # the disk is freed; the same Idempotency-Key still names the failed submission, a new one reruns
+        (s.results_dir / DISK_FULL).unlink()
+        again = c.post(EXEC, json={"inputs": scene}, headers={"Idempotency-Key": "disk-1"})
+        assert again.json()["jobID"] == jid and again.json()["status"] == "failed"
+        retry = c.post(EXEC, json={"inputs": scene}, headers={"Idempotency-Key": "disk-2"})
+        assert retry.status_code == 201 and retry.json()["jobID"] != jid
+        drain(s)
+        rid = retry.json()["jobID"]
+        done = q.get_job(e, rid)
+        assert (done["status"], done["attempts"]) == ("successful", 1)
+        body = c.get(f"/jobs/{rid}/results").json()
+        assert {f["name"] for f in body["files"]} == RESULT_FILES
+        assert c.get(f"/jobs/{rid}/files/result.vtkhdf").content == RESULT_VTKHDF
+        assert q.get_job(e, jid)["status"] == "failed" and q.list_jobs(e, None)[1] == 2
+
+
+def test_disk_full_once_is_retried_by_the_queue_and_the_retry_succeeds(sqlite_settings, tmp_path, monkeypatch):
+    monkeypatch.setattr("worker.main.retry_delay_s", lambda attempts: 2.0)
+    monkeypatch.setenv("WOUNDSIM_TEST_RECORD", str(tmp_path / "record.jsonl"))
+    s = sqlite_settings
+    e, (jid,) = submit_scenes(s, ["fail=disk-full chunks=2 dt=0"], max_attempts=3)
+    s.results_dir.mkdir(parents=True, exist_ok=True)
+    (s.results_dir / DISK_FULL).write_text("1")                      # the next result write fails, then room again
+    w, t = run_worker_in_thread(s, exit_when_idle=True)
+    try:
+        between = wait_for(lambda: (j := q.get_job(e, jid))["status"] == "accepted" and j["attempts"] == 1 and j,
+                           30, interval=0.02, message="the job back in the queue after the failed write")
+        assert between["message"] == "retrying after a system failure: " + DISK_FULL_ERROR
+        assert (between["lease_token"], between["error"], between["progress"]) == (None, None, 0)
+        assert q.get_result(e, jid) is None and _files_under(s.results_dir / jid) == []
+        t.join(60)
+        assert not t.is_alive()
+    finally:
+        if t.is_alive():
+            w.request_stop()
+            w.request_stop()
+            t.join(20)
+    j = q.get_job(e, jid)
+    assert (j["status"], j["attempts"], j["failure_kind"], j["error"]) == ("successful", 2, None, None)
+    assert Path(j["result_dir"]).name.startswith("attempt-2-")
+    assert {f["name"] for f in q.get_result(e, jid)["files"]} == RESULT_FILES
+    assert (s.results_dir / j["result_dir"] / "result.vtkhdf").read_bytes() == RESULT_VTKHDF
+    assert [p.name for p in (s.results_dir / jid).iterdir()] == [Path(j["result_dir"]).name]
+    assert [ev["event"] for ev in read_record(tmp_path / "record.jsonl")] == ["start", "disk-full", "start", "done"]
+
+
+def test_a_result_folder_that_cannot_be_created_is_a_clear_system_failure_and_retried(sqlite_settings,
+                                                                                      monkeypatch):
+    import worker.main as wm
+    monkeypatch.setattr(wm, "retry_delay_s", lambda attempts: 0.0)
+    real_mkdir, real_fail, calls, failures = wm.make_result_dir, q.fail, [], []
+
+    def full_once(path):
+        calls.append(path)
+        if len(calls) == 1:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+        real_mkdir(path)
+
+    def recording_fail(*args, **kw):
+        failures.append((kw["kind"], kw["error"]))
+        return real_fail(*args, **kw)
+
+    monkeypatch.setattr(wm, "make_result_dir", full_once)
+    monkeypatch.setattr(q, "fail", recording_fail)
+    s = sqlite_settings
+    e, (jid,) = submit_scenes(s, ["chunks=1 dt=0"], max_attempts=2)
+    drain(s)
+    assert failures == [("system", "the result folder could not be created: no space left on device (ENOSPC)")]
+    j = q.get_job(e, jid)
+    assert (j["status"], j["attempts"]) == ("successful", 2) and len(calls) == 2

@@ -1,0 +1,266 @@
+"""Load benchmark of the service (issue #8): status and results reads under load while two workers compute.
+
+    .venv/bin/python benchmarks/service_load.py [--rate 200] [--duration 10] [--clients 8] [--workers 2]
+
+It starts the API (`python -m worker.cli serve --workers 0`, SQLite in a fresh temporary data folder unless
+DATABASE_URL is set) and `--workers` worker processes (`python -m worker`, one solver process each), runs a
+few short cases to completion (so results reads return a real result with its file list), then queues one
+long case per worker so that every worker is running a case for the whole measurement. A second process then
+sends GET /jobs/{id} and GET /jobs/{id}/results, alternately, over loopback, open loop at `--rate` requests a
+second for `--duration` seconds from `--clients` keep-alive connections, and reports the achieved rate and the
+latency percentiles: printed, then as one JSON line (the last line of the output).
+
+The cases run the service tests' synthetic executor (tests/service/service_executor.py: the solver's
+interface, progress once per chunk, real result files, but it sleeps instead of computing), so the numbers
+measure the API and the job store under the workers' progress writes, not CPU contention with a solver.
+`--executor solver.run:run_case` runs the real solver instead (CPU heavy: it competes with the API).
+
+Latency is from the moment a request is sent to its full response; `p99_from_schedule_ms` counts from the
+moment the open-loop schedule meant to send it, so a client that falls behind shows up there.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing as mp
+import os
+import platform
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import httpx
+
+REPO = Path(__file__).resolve().parent.parent
+TESTS = REPO / "tests" / "service"
+SCENE = {"projectile": "bb-4.5", "impact_velocity_m_s": 179.8, "preset": "preview",
+         "block": {"length_mm": 40, "width_mm": 20, "height_mm": 20}, "end_time_ms": 0.05}
+
+# the serve command, with the tests' stand-in estimator should solver.estimate not import
+SERVE = """
+import sys
+try:
+    import solver.estimate
+except ImportError:
+    import app.estimates, service_helpers
+    app.estimates.estimate = service_helpers.fake_estimate
+from worker.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def percentile(values: list[float], q: float) -> float:
+    """Nearest-rank percentile (q in 0–100) of a non-empty list."""
+    ordered = sorted(values)
+    rank = max(1, math.ceil(q / 100 * len(ordered)))
+    return ordered[rank - 1]
+
+
+def wait_for(predicate, timeout: float, what: str, interval: float = 0.1):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(interval)
+    raise SystemExit(f"service_load: timed out after {timeout:.0f} s waiting for {what}")
+
+
+# ---- the load generator (a second process) -------------------------------------------------------
+
+def generate(base: str, paths: list[tuple[str, str]], rate: float, duration: float, clients: int, out) -> None:
+    """Open loop: request i is due at t0 + i/rate; `clients` threads with a keep-alive connection each."""
+    total = int(rate * duration)
+    lock = threading.Lock()
+    state = {"next": 0}
+    records: list[tuple[str, int, float, float, float]] = []    # kind, status, due, sent, done
+    t0 = time.perf_counter() + 0.5
+
+    def client():
+        with httpx.Client(base_url=base, timeout=10) as http:
+            http.get("/health")                                   # open the connection before the clock starts
+            while True:
+                with lock:
+                    i = state["next"]
+                    state["next"] += 1
+                if i >= total:
+                    return
+                due = t0 + i / rate
+                delay = due - time.perf_counter()
+                if delay > 0:
+                    time.sleep(delay)
+                kind, path = paths[i % len(paths)]
+                sent = time.perf_counter()
+                try:
+                    status = http.get(path).status_code
+                except httpx.HTTPError:
+                    status = -1
+                done = time.perf_counter()
+                records.append((kind, status, due, sent, done))
+
+    threads = [threading.Thread(target=client) for _ in range(clients)]
+    [t.start() for t in threads]
+    [t.join() for t in threads]
+    out.put({"t0": t0, "records": records})
+
+
+# ---- the service -----------------------------------------------------------------------------------
+
+class Service:
+    def __init__(self, data_dir: Path, workers: int, executor: str):
+        self.port = free_port()
+        self.base = f"http://127.0.0.1:{self.port}"
+        self.env = {**os.environ,
+                    "PYTHONPATH": os.pathsep.join(p for p in (str(REPO), str(TESTS), os.environ.get("PYTHONPATH"))
+                                                  if p),
+                    "WOUNDSIM_DATA_DIR": str(data_dir), "WOUNDSIM_EXECUTOR": executor, "WOUNDSIM_THREADS": "1",
+                    "WOUNDSIM_POLL_S": "0.2", "WOUNDSIM_LOG_LEVEL": "WARNING"}
+        if "DATABASE_URL" not in os.environ:
+            self.env["DATABASE_URL"] = f"sqlite:///{data_dir / 'woundsim.db'}"
+        self.log = open(data_dir / "service.log", "ab")
+        self.api = subprocess.Popen([sys.executable, "-c", SERVE, "serve", "--port", str(self.port), "--workers", "0",
+                                     "--data-dir", str(data_dir), "--log-level", "warning"],
+                                    env=self.env, cwd=REPO, stdout=self.log, stderr=subprocess.STDOUT)
+        wait_for(self._up, 60, "the API")
+        self.workers = [subprocess.Popen([sys.executable, "-m", "worker", "--processes", "1", "--grace-s", "1"],
+                                         env=self.env, cwd=REPO, stdout=self.log, stderr=subprocess.STDOUT)
+                        for _ in range(workers)]
+
+    def _up(self) -> bool:
+        if self.api.poll() is not None:
+            raise SystemExit(f"service_load: the API exited with {self.api.returncode}; see {self.log.name}")
+        try:
+            return httpx.get(self.base + "/health", timeout=2).status_code == 200
+        except httpx.HTTPError:
+            return False
+
+    def submit(self, title: str) -> str:
+        r = httpx.post(self.base + "/processes/penetration/execution", json={"inputs": {**SCENE, "title": title}},
+                       timeout=30)
+        r.raise_for_status()
+        return r.json()["jobID"]
+
+    def status(self, jid: str) -> dict:
+        return httpx.get(f"{self.base}/jobs/{jid}", timeout=10).json()
+
+    def stop(self) -> None:
+        for p in self.workers:
+            if p.poll() is None:
+                p.send_signal(signal.SIGTERM)
+        if self.api.poll() is None:
+            self.api.send_signal(signal.SIGINT)
+        for p in [*self.workers, self.api]:
+            try:
+                p.wait(30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        self.log.close()
+
+
+def machine() -> str:
+    model = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            model = next(line.split(":", 1)[1].strip() for line in fh if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    return f"{model}, {os.cpu_count()} CPUs, Python {platform.python_version()}, {platform.system()}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--rate", type=float, default=200.0, help="target requests per second (default 200)")
+    p.add_argument("--duration", type=float, default=10.0, help="seconds of load (default 10)")
+    p.add_argument("--clients", type=int, default=8, help="concurrent keep-alive connections (default 8)")
+    p.add_argument("--workers", type=int, default=2, help="worker processes computing during the load (default 2)")
+    p.add_argument("--finished", type=int, default=4, help="short cases run first, whose results are read")
+    p.add_argument("--executor", default="service_executor:run",
+                   help="WOUNDSIM_EXECUTOR of the workers (default: the tests' synthetic executor)")
+    p.add_argument("--keep", action="store_true", help="keep the temporary data folder (its service.log)")
+    args = p.parse_args(argv)
+    if args.finished < 1 or args.workers < 0 or args.rate <= 0 or args.duration <= 0 or args.clients < 1:
+        p.error("--finished, --clients ≥ 1; --rate, --duration > 0")
+
+    load_before = [round(x, 2) for x in os.getloadavg()]
+    data_dir = Path(tempfile.mkdtemp(prefix="woundsim-load-"))
+    service = Service(data_dir, args.workers, args.executor)
+    try:
+        wait_for(lambda: len(httpx.get(service.base + "/health").json()["workers"]) >= args.workers, 60,
+                 "the workers to register")
+        finished = [service.submit(f"chunks=2 dt=0.05 finished {i}") for i in range(args.finished)]
+        wait_for(lambda: all(service.status(j)["status"] == "successful" for j in finished), 120,
+                 "the short cases to finish")
+        chunks = math.ceil((args.duration + 30) / 0.5)          # outlasts the measurement
+        running = [service.submit(f"chunks={chunks} dt=0.5 running {i}") for i in range(args.workers)]
+        wait_for(lambda: all(service.status(j)["status"] == "running" for j in running), 60,
+                 "a case running on every worker")
+        status_paths = [f"/jobs/{j}" for j in finished + running]
+        paths = [pair for i, path in enumerate(status_paths)
+                 for pair in (("status", path), ("results", f"/jobs/{finished[i % len(finished)]}/results"))]
+        ctx = mp.get_context("spawn")
+        out = ctx.Queue()
+        gen = ctx.Process(target=generate, args=(service.base, paths, args.rate, args.duration, args.clients, out))
+        gen.start()
+        got = out.get(timeout=args.duration + 120)
+        gen.join(30)
+        still_running = sum(service.status(j)["status"] == "running" for j in running)
+        progress = [service.status(j)["progress"] for j in running]
+        for jid in running:
+            httpx.delete(f"{service.base}/jobs/{jid}", timeout=10)
+    finally:
+        service.stop()
+
+    records = got["records"]
+    lat = [(done - sent) * 1e3 for _, _, _, sent, done in records]
+    lat_sched = [(done - due) * 1e3 for _, _, due, _, done in records]
+    span = max(done for *_, done in records) - got["t0"]
+    statuses: dict[str, int] = {}
+    for kind, status, *_ in records:
+        statuses[f"{kind} {status}"] = statuses.get(f"{kind} {status}", 0) + 1
+    by_kind = {}
+    for kind in ("status", "results"):
+        k = [(done - sent) * 1e3 for kk, _, _, sent, done in records if kk == kind]
+        by_kind[kind] = {"n": len(k), "p50_ms": round(percentile(k, 50), 2), "p99_ms": round(percentile(k, 99), 2)}
+    errors = sum(1 for _, status, *_ in records if status != 200)
+    summary = {
+        "target_rps": args.rate, "duration_s": args.duration, "clients": args.clients, "requests": len(records),
+        "achieved_rps": round(len(records) / span, 1), "p50_ms": round(percentile(lat, 50), 2),
+        "p99_ms": round(percentile(lat, 99), 2), "max_ms": round(max(lat), 2),
+        "p99_from_schedule_ms": round(percentile(lat_sched, 99), 2), "non_200": errors, "by_kind": by_kind,
+        "statuses": statuses, "workers": args.workers, "workers_running_at_end": still_running,
+        "running_progress_after": progress, "executor": args.executor,
+        "database": "sqlite" if "DATABASE_URL" not in os.environ else "DATABASE_URL", "machine": machine(),
+        "loadavg_before": load_before,
+    }
+    print(f"machine: {summary['machine']}; load average before the run {load_before}")
+    print(f"{len(records)} requests in {span:.2f} s: {summary['achieved_rps']} req/s (target {args.rate:g}), "
+          f"{errors} not 200; {still_running}/{args.workers} workers still running a case at the end "
+          f"(progress {progress})")
+    print(f"latency ms: p50 {summary['p50_ms']}  p99 {summary['p99_ms']}  max {summary['max_ms']}  "
+          f"(p99 from schedule {summary['p99_from_schedule_ms']})")
+    for kind, v in by_kind.items():
+        print(f"  {kind:8s} n={v['n']}  p50 {v['p50_ms']}  p99 {v['p99_ms']}")
+    print(json.dumps(summary))
+    if args.keep:
+        print(f"data folder kept: {data_dir}", file=sys.stderr)
+    else:
+        shutil.rmtree(data_dir, ignore_errors=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
