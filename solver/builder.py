@@ -171,7 +171,7 @@ def build_case(scene: Scene) -> CaseModel:
     gel_faces.owner = gel_element_ids[gel_faces.owner].astype(np.int32)
     gel_faces.other = np.where(gel_faces.other >= 0, gel_element_ids[np.maximum(gel_faces.other, 0)], -1).astype(np.int32)
     keep = ~_on_symmetry_planes(model.x0[gel_faces.nodes], symmetry)
-    gel_faces = FaceTable(gel_faces.nodes[keep], gel_faces.owner[keep], gel_faces.other[keep], gel_faces.body[keep])
+    gel_faces = gel_faces.subset(keep)
 
     rigid = None
     if effects.rigid_projectile:
@@ -188,7 +188,7 @@ def build_case(scene: Scene) -> CaseModel:
         proj_faces.owner = projectile_element_ids[proj_faces.owner].astype(np.int32)
         proj_faces.other = np.where(proj_faces.other >= 0, projectile_element_ids[np.maximum(proj_faces.other, 0)], -1).astype(np.int32)
         keep = ~_on_symmetry_planes(model.x0[proj_faces.nodes], symmetry)
-        proj_faces = FaceTable(proj_faces.nodes[keep], proj_faces.owner[keep], proj_faces.other[keep], proj_faces.body[keep])
+        proj_faces = proj_faces.subset(keep)
     faces = concatenate([gel_faces, proj_faces])
     n_gel_faces = gel_faces.n_faces
     projectile_face_ids = np.arange(n_gel_faces, faces.n_faces, dtype=np.int64)

@@ -108,6 +108,25 @@ class CaseRecorder:
         kinetic = 0.5 * (w * (m.v[p] ** 2).sum(axis=1)).sum() * self.factor
         return com, vel, axis, omega, kinetic
 
+    def frontal_area_ratio(self) -> float:
+        """Frontal (presented) area of the deformed projectile over its initial π a²: the widest
+        radius of its nodes that a live element still holds, about the line through its centre
+        of mass along its velocity (a mushroomed V-MAX: ≥ 1.5 in issue #3)."""
+        m = self.case.model
+        p = self.p_nodes
+        com, vel, _, _, _ = self._projectile_state()
+        direction = vel / max(np.linalg.norm(vel), 1e-300)
+        if not np.isfinite(direction).all() or np.linalg.norm(vel) == 0.0:
+            direction = self.case.impact_velocity / np.linalg.norm(self.case.impact_velocity)
+        elements = self.case.projectile_element_ids
+        live_nodes = np.unique(m.conn[elements[m.alive[elements] > 0]])
+        if len(live_nodes) == 0:
+            return 0.0
+        r = m.x[live_nodes] - com
+        radial = r - np.outer(r @ direction, direction)
+        radius = float(np.sqrt((radial ** 2).sum(axis=1)).max())
+        return (radius / (0.5 * self.case.projectile.info.diameter)) ** 2
+
     def sample(self, sim) -> None:
         t = sim.time
         if t + 1e-15 >= self.next_sample:
@@ -253,8 +272,18 @@ class CaseRecorder:
             "eroded_projectile_mass_fraction": _r(float(h["bullet_eroded_mass"][-1] / case.projectile.info.mass), 5),
             "max_energy_balance_error": _r(float(np.abs(h["energy_balance_error"]).max()), 5),
             "hourglass_to_internal_energy": _r(float(h["energy_hourglass"][-1] / max(h["energy_internal"][-1], 1e-300)), 4),
+            # the same against all internal work done, including what eroded elements held (booked
+            # as eroded energy when they fail): the gate of issues #3/#8, as the gel's internal
+            # energy lives mostly in the channel elements that erode
+            "hourglass_to_internal_work": _r(float(h["energy_hourglass"][-1]
+                                                  / max(h["energy_internal"][-1] + h["energy_eroded"][-1], 1e-300)), 4),
             "max_penetration_to_element_size": _r(sim.max_penetration_ratio, 4),
         }
+        if case.rigid is None:
+            headline["frontal_area_ratio"] = _r(self.frontal_area_ratio(), 3)
+        if case.rigid is not None:
+            headline["rigid_check"] = rigid_assumption_check(case.projectile.info, h["time"], velocity,
+                                                             np.nan_to_num(traj.yaw_deg))
         step = max(1, len(h["time"]) // 2000)
         t0 = traj.contact_time if np.isfinite(traj.contact_time) else 0.0
         zone_on_h = lambda arr: np.interp(h["time"][::step], zone_t, arr) if len(zone_t) else np.zeros(len(h["time"][::step]))  # noqa: E731
@@ -313,6 +342,31 @@ class CaseRecorder:
             for path in plots.save_figure(fig, p / stem):
                 files.append({"name": f"plots/{path.name}", "role": "plot", "description": stem.replace("_", " ")})
         return files
+
+
+def rigid_assumption_check(info, time, velocity, yaw_deg, smoothing_s: float = 5e-6) -> dict:
+    """A rigid projectile's own check that it should not have deformed: the peak mean pressure
+    on its presented area, |m dv/dt| / A(yaw) with A = πa²|cos ψ| + d·l|sin ψ| (nose-on disc to
+    side-on silhouette), against the yield of the softest material the gel touches. dv/dt is
+    taken over `smoothing_s` (the penalty contact rings at the mesh scale). A ratio near or
+    above 1 means the run should be repeated with effects.rigid_projectile = false."""
+    from solver.effects import _softest_yield
+    yield_stress, material = _softest_yield(info.exposed_materials or info.materials)
+    t = np.asarray(time)
+    if len(t) < 3 or not math.isfinite(yield_stress):
+        return {"peak_mean_pressure_MPa": None, "yield_MPa": None, "material": material, "ratio": None,
+                "holds": True}
+    lag = max(1, int(round(smoothing_s / max(np.median(np.diff(t)), 1e-12))))
+    dv = np.linalg.norm(velocity[lag:] - velocity[:-lag], axis=1)
+    accel = dv / np.maximum(t[lag:] - t[:-lag], 1e-300)
+    psi = np.radians(0.5 * (yaw_deg[lag:] + yaw_deg[:-lag]))
+    a = 0.5 * info.diameter
+    area = math.pi * a * a * np.abs(np.cos(psi)) + info.diameter * info.length * np.abs(np.sin(psi))
+    pressure = info.mass * accel / area
+    peak = float(pressure.max())
+    ratio = peak / yield_stress
+    return {"peak_mean_pressure_MPa": _r(peak / 1e6, 2), "yield_MPa": _r(yield_stress / 1e6, 1),
+            "material": material, "ratio": _r(ratio, 3), "holds": bool(ratio < 1.0)}
 
 
 def _r(value, digits):

@@ -12,8 +12,9 @@ from dataclasses import asdict, dataclass, field
 from solver.reference.materials import JohnsonCook, J2LinearHardening, LIBRARY as MATERIALS
 from solver.scene import Scene
 
-# a projectile is treated as rigid when the stagnation pressure of the gel flow on its nose stays
-# below this fraction of the yield stress of its softest part
+# a projectile is treated as rigid when the mean pressure of the gel flow on its nose (N ρ v²,
+# cavity-expansion theory with the nose-shape factor N, ProjectileInfo.nose_factor) stays below
+# this fraction of the yield stress of the softest material the gel touches
 RIGID_PRESSURE_FRACTION = 0.2
 # the shock EOS is used when the linear bulk law misses the Hugoniot pressure by more than this
 SHOCK_EOS_TOLERANCE = 0.02
@@ -95,15 +96,18 @@ def plan_effects(scene: Scene) -> Effects:
                                                 "full model")
 
     # rigid or deformable projectile
-    stagnation = 0.5 * GEL_DENSITY * v * v
-    softest, softest_name = _softest_yield(info.materials)
-    if stagnation < RIGID_PRESSURE_FRACTION * softest:
+    nose_pressure = info.nose_factor * GEL_DENSITY * v * v
+    exposed = info.exposed_materials or info.materials
+    softest, softest_name = _softest_yield(exposed)
+    if nose_pressure < RIGID_PRESSURE_FRACTION * softest:
         rigid = decide("rigid_projectile", True,
-                       f"nose pressure ~{stagnation / 1e6:.0f} MPa is far below the yield of {softest_name} "
-                       f"({softest / 1e6:.0f} MPa): the projectile cannot deform")
+                       f"mean nose pressure ~{nose_pressure / 1e6:.0f} MPa (N ρv², N = {info.nose_factor:g}) stays "
+                       f"below {RIGID_PRESSURE_FRACTION:.0%} of the yield of its {softest_name} "
+                       f"({softest / 1e6:.0f} MPa): the projectile does not deform")
     else:
         rigid = decide("rigid_projectile", False,
-                       f"nose pressure ~{stagnation / 1e6:.0f} MPa reaches the yield of {softest_name} "
+                       f"mean nose pressure ~{nose_pressure / 1e6:.0f} MPa (N ρv², N = {info.nose_factor:g}) reaches "
+                       f"{nose_pressure / softest:.0%} of the yield of its {softest_name} "
                        f"({softest / 1e6:.0f} MPa): the projectile deforms")
 
     # shock EOS: compare the Hugoniot pressure with the linear bulk law at the impact particle speed

@@ -134,7 +134,8 @@ class Scene(_Strict):
                                                   description="times of field snapshots [ms]")
     stressed_zone_threshold_mpa: float = Field(default=0.22, gt=0.0, le=1000.0,
                                                description="von Mises stress bounding the stressed zone [MPa]; "
-                                                           "default = gelatin yield stress 0.22 MPa")
+                                                           "default 0.22 MPa = the published gelatin card's yield "
+                                                           "(onset of flow; the calibrated model flows at 0.5 MPa)")
     friction_coefficient: float = Field(default=0.0, ge=0.0, le=1.0,
                                         description="Coulomb friction projectile–gelatin, 0–1")
     effects: dict[Literal[EFFECT_NAMES], bool | str] = Field(  # type: ignore[valid-type]

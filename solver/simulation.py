@@ -54,7 +54,7 @@ def _contact_arguments(model: Model, contact):
     params = np.zeros(8)
     if contact is None:
         empty_grid = (np.zeros(3), 1.0, np.ones(3, np.int64), np.zeros(2, np.int64), i64())
-        arrays = (np.zeros((0, 4), np.int32), i32(), i32(), *empty_grid, *empty_grid, i64(), i64(),
+        arrays = (np.zeros((0, 12), np.int32), i32(), i32(), *empty_grid, *empty_grid, i64(), i64(),
                   i64(), np.zeros(model.n_nodes, np.uint8), np.zeros((0, 3)), i64(), np.zeros(0), i64(),
                   np.zeros(3), np.zeros(3, np.int64), i64(1), i64(), i64(1),
                   np.zeros((0, N_PAIR_COLUMNS)), np.zeros((1, N_STATE_COLUMNS)), np.zeros(0, np.uint8))
@@ -62,7 +62,7 @@ def _contact_arguments(model: Model, contact):
     faces = contact.faces
     capacity = min(faces.n_faces, model.n_nodes, 500_000) + 4096
     grid_cells = 2_000_000
-    arrays = (faces.nodes, faces.owner, faces.other, *contact.target_face_grid.arrays(),
+    arrays = (faces.kernel_nodes(), faces.owner, faces.other, *contact.target_face_grid.arrays(),
               *contact.target_node_grid.arrays(), contact.projectile_faces, contact.projectile_nodes,
               np.zeros(model.n_nodes, np.int64), np.zeros(model.n_nodes, np.uint8), np.zeros((model.n_nodes, 3)),
               np.zeros(capacity, np.int64), np.zeros(capacity), np.zeros(capacity, np.int64),
@@ -224,3 +224,13 @@ class Simulation:
     def max_penetration_ratio(self) -> float:
         """Worst depth of a projectile node inside live gelatin, over the face size, so far."""
         return float(self.work_totals[MAX_PENETRATION])
+
+    @property
+    def max_acting_penetration_ratio(self) -> float:
+        """The same for the depth the contact force acts on: the penetration less what the node
+        already had behind a face when its contact began (solver/contact/penalty.py apply_pairs),
+        i.e. the penetration the contact itself let happen, so far."""
+        if self.contact is None:
+            return 0.0
+        from solver.contact.penalty import H_MAX_ACTING
+        return float(self._contact_args[0][-2][-1, H_MAX_ACTING])

@@ -8,11 +8,16 @@ Per step (serial, so the force assembly is deterministic; the contact zone is sm
     rigid-body faces always are;
  3. each slave node is tested against the active master faces near it (a grid of the
     candidates' current bounding boxes): signed distance to the face plane, projection inside
-    the face, penetration below a depth limit; the nearest penetrated face wins;
+    the face, penetration below a depth limit (half the face size, and half the thickness of
+    the element behind the face: a node deeper than that is nearer the element's far side and
+    came in from there, e.g. the tip poking through the last, thinned layer of gel); the
+    nearest penetrated face wins;
  4. force F = alpha * m_eff * delta / dt^2 along the face normal (LS-DYNA SOFT=1: stiffness
     from nodal mass and time step, so steel against soft gel neither leaks nor sets the time
     step), optional Coulomb friction, the reaction spread over the face nodes with the
-    weights of the projected point;
+    weights of the projected point; delta is the penetration gained while in contact (a
+    per-node history, see apply_pairs), so that a node found already deep behind a face is
+    not fired out of it -- the contact stores energy and does not create it;
  5. a contact time-step limit keeps the projectile from moving more than a fraction of the
     local target element size per step.
 """
@@ -90,6 +95,28 @@ def _triangle_contact(x, face_nodes, f, sign, px, py, pz, cx, cy, cz, weights, n
             normal[0] = nx; normal[1] = ny; normal[2] = nz
             return dist
     return 1e300
+
+
+THICKNESS_FRACTION = 0.5   # a node deeper than this fraction of the element behind a face is not its
+
+
+@numba.njit(inline="always", cache=True)
+def _thickness(x, face_nodes, f, sign, cx, cy, cz, nx, ny, nz):
+    """Thickness of the live element behind face f along its outward normal n (distance from
+    the centre of its opposite face to the face's plane); 1e300 where there is no element
+    (rigid surfaces) and 0 where the element is inverted there. face_nodes[f, 4:8] is the
+    opposite face in the owner, [f, 8:12] in the other element (FaceTable.kernel_nodes)."""
+    if face_nodes.shape[1] < 12:
+        return 1e300
+    col = 4 if sign > 0 else 8
+    if face_nodes[f, col] < 0:
+        return 1e300
+    ox = 0.0; oy = 0.0; oz = 0.0
+    for k in range(4):
+        n = face_nodes[f, col + k]
+        ox += x[n, 0]; oy += x[n, 1]; oz += x[n, 2]
+    h = (cx - 0.25 * ox) * nx + (cy - 0.25 * oy) * ny + (cz - 0.25 * oz) * nz
+    return max(h, 0.0)
 
 
 @numba.njit(cache=True)
@@ -189,6 +216,8 @@ def collect_pairs(x, mass, face_nodes, face_sign, masters, n_masters, slaves, n_
                                                  cx, cy, cz, weights, normal)
                         if dist >= 0.0 or -dist > depth_limit_factor * size or -dist >= best_delta:
                             continue
+                        if -dist > THICKNESS_FRACTION * _thickness(x, face_nodes, f, face_sign[mi], cx, cy, cz, nx, ny, nz):
+                            continue          # nearer the element's far side: came in from there
                         if best < 0 and n_pairs >= pairs.shape[0]:
                             return -1
                         best = f
@@ -211,21 +240,24 @@ def collect_pairs(x, mass, face_nodes, face_sign, masters, n_masters, slaves, n_
     return n_pairs
 
 
-N_PAIR_COLUMNS = 14   # slave, face, w0..w3, depth, nx, ny, nz, m_eff, size, master rigid, offset
+N_PAIR_COLUMNS = 15   # slave, face, w0..w3, depth, nx, ny, nz, m_eff, size, master rigid, offset, force
 
 
 # node contact state, one row per node plus a header row (state[-1]):
 #   state[n, S_STIFFNESS]  scratch: summed pair stiffness on node n this step (zeroed after use)
-#   state[n, S_OFFSET]     penetration the slave node n already had when its contact began
-#                          (not pushed out; released at RELEASE speed); meaningful while in contact
+#   state[n, S_OFFSET]     part of slave n's depth that is not pushed back (penetration it had
+#                          before its contact could have caused it); meaningful while in contact
+#   state[n, S_DEPTH]      the depth the force acted on last step (depth - offset)
 #   state[n, S_K]          stiffness of the node's current contact episode (never grows within it)
 #   state[n, S_STAMP]      contact-step counter value when node n was last a slave in a pair
 #   state[-1, H_COUNTER]   contact-step counter;  state[-1, H_RELEASE] release speed [m/s];
 #   state[-1, H_MEMORY]    steps a lost contact is remembered;  state[-1, H_ALLOWANCE] factor on
-#                          the one-step approach distance accepted as fresh penetration
-S_STIFFNESS, S_OFFSET, S_K, S_STAMP = 0, 1, 2, 3
-H_COUNTER, H_RELEASE, H_MEMORY, H_ALLOWANCE = 0, 1, 2, 3
-N_STATE_COLUMNS = 4
+#                          the one-step approach distance accepted as new penetration
+#   state[-1, H_MAX_ACTING] the largest acting depth / face size so far (the penetration the
+#                          contact itself let happen; the search's depth/size also counts offsets)
+S_STIFFNESS, S_OFFSET, S_DEPTH, S_K, S_STAMP = 0, 1, 2, 3, 4
+H_COUNTER, H_RELEASE, H_MEMORY, H_ALLOWANCE, H_MAX_ACTING = 0, 1, 2, 3, 4
+N_STATE_COLUMNS = 5
 NEVER = -1e30
 
 
@@ -271,7 +303,10 @@ def apply_pairs(v, mass, face_nodes, pairs, n_pairs, rigid_flag, alpha, friction
         s = int(row[0]); f = int(row[1])
         state[s, S_STIFFNESS] += k
         for m in range(4):
-            state[face_nodes[f, m], S_STIFFNESS] += row[2 + m] * k
+            # only positive weights count: the projection tolerance lets a weight dip slightly
+            # below zero, and a node whose summed stiffness came out negative would turn the
+            # limiter below negative, i.e. the contact force attractive
+            state[face_nodes[f, m], S_STIFFNESS] += max(row[2 + m], 0.0) * k
     for i in range(n_pairs):
         row = pairs[i]
         s = int(row[0]); f = int(row[1])
@@ -293,17 +328,21 @@ def apply_pairs(v, mass, face_nodes, pairs, n_pairs, rigid_flag, alpha, friction
         rvx = v[s, 0] - vfx; rvy = v[s, 1] - vfy; rvz = v[s, 2] - vfz
         rn = rvx * nx + rvy * ny + rvz * nz
         delta = row[6]
+        grow = (allowance * max(0.0, -rn) + release) * dt   # most the acting depth may grow
         if step - state[s, S_STAMP] <= memory:          # contact goes on
-            offset = min(state[s, S_OFFSET], delta)
-            offset = max(0.0, offset - release * dt)
+            offset = max(0.0, min(state[s, S_OFFSET] - release * dt, delta))
+            acting = min(delta - offset, state[s, S_DEPTH] + grow)
             k = min(k, state[s, S_K])
         else:                                           # contact begins
-            offset = max(0.0, delta - allowance * max(0.0, -rn) * dt)
+            acting = min(delta, grow)
+        offset = delta - acting
         state[s, S_OFFSET] = offset
+        state[s, S_DEPTH] = acting
         state[s, S_K] = k
         state[s, S_STAMP] = step
+        force = k * acting
+        row[14] = force
         row[13] = offset
-        force = k * (delta - offset)
         fx = force * nx; fy = force * ny; fz = force * nz
         if friction > 0.0 and force > 0.0:
             tx = rvx - rn * nx; ty = rvy - rn * ny; tz = rvz - rn * nz
@@ -320,7 +359,7 @@ def apply_pairs(v, mass, face_nodes, pairs, n_pairs, rigid_flag, alpha, friction
             if touched_flag[n] == 0:
                 touched_flag[n] = 1; touched[n_touched] = n; n_touched += 1
             f_ext[n, 0] -= w * fx; f_ext[n, 1] -= w * fy; f_ext[n, 2] -= w * fz
-        stats[0] += 0.5 * force * (delta - offset)
+        stats[0] += 0.5 * force * acting
         stats[2] += 1.0
     for i in range(n_pairs):
         row = pairs[i]

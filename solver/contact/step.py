@@ -4,15 +4,29 @@ import numba
 import numpy as np
 
 from solver.contact.grid import cell_range
-from solver.contact.penalty import _face_geometry, apply_pairs, collect_pairs, face_is_active
+from solver.contact.penalty import H_MAX_ACTING, _face_geometry, apply_pairs, collect_pairs, face_is_active
 
 # stats slots
 STAT_PENALTY_ENERGY, STAT_MAX_PENETRATION, STAT_PAIRS, STAT_TOO_MANY = 0, 1, 2, 3
 N_STATS = 4
 
 
+@numba.njit(inline="always", cache=True)
+def node_is_live(n, node_slot_ptr, node_slots, alive):
+    """True when a live element holds node n. Nodes of fully eroded elements leave the
+    contact (LS-DYNA *CONTACT_ERODING without ENMASS, OpenRadioss TYPE25 with erosion): kept,
+    they would be swept ahead of the projectile as a massless-looking "snowplough" that
+    gathers the eroded channel's mass and drags the bullet."""
+    if node_slot_ptr[n + 1] == node_slot_ptr[n]:
+        return True
+    for k in range(node_slot_ptr[n], node_slot_ptr[n + 1]):
+        if alive[node_slots[k] // 8] > 0.0:
+            return True
+    return False
+
+
 @numba.njit(cache=True)
-def contact_step(x, v, mass, alive, face_nodes, face_owner, face_other,
+def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_owner, face_other,
                  target_face_origin, target_face_cell, target_face_dims, target_face_ptr, target_face_ids,
                  target_node_origin, target_node_cell, target_node_dims, target_node_ptr, target_node_ids,
                  projectile_faces, projectile_nodes, projectile_rigid, projectile_radius,
@@ -87,6 +101,8 @@ def contact_step(x, v, mass, alive, face_nodes, face_owner, face_other,
                     if (x[n, 0] < near_lo[0] or x[n, 0] > near_hi[0] or x[n, 1] < near_lo[1]
                             or x[n, 1] > near_hi[1] or x[n, 2] < near_lo[2] or x[n, 2] > near_hi[2]):
                         continue
+                    if not node_is_live(n, node_slot_ptr, node_slots, alive):
+                        continue
                     if n_slaves >= slaves.shape[0]:
                         stats[STAT_TOO_MANY] = 1.0
                         break
@@ -125,6 +141,9 @@ def contact_step(x, v, mass, alive, face_nodes, face_owner, face_other,
         total = n_pairs
     n_touched = apply_pairs(v, mass, face_nodes, pairs, total, rigid_flag, alpha, friction, dt, state,
                             f_ext, touched, 0, touched_flag, stats)
+    # the same for the depth the force acts on (the depth less the offset the history keeps)
+    for i in range(n_pairs):
+        state[-1, H_MAX_ACTING] = max(state[-1, H_MAX_ACTING], (pairs[i, 6] - pairs[i, 13]) / pairs[i, 11])
     for i in range(n_touched):
         n = touched[i]
         v_old[i, 0] = v[n, 0]; v_old[i, 1] = v[n, 1]; v_old[i, 2] = v[n, 2]

@@ -80,7 +80,7 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
              touched, touched_flag, v_old, masters, signs, slaves, g_origin, g_dims, g_ptr, g_ids, g_fill,
              pairs, node_stiffness, rigid_flag) = contact
             n_touched, dt_limit = contact_step(
-                x, v, mass, alive, face_nodes, face_owner, face_other,
+                x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_owner, face_other,
                 tf_origin, tf_cell, tf_dims, tf_ptr, tf_ids, tn_origin, tn_cell, tn_dims, tn_ptr, tn_ids,
                 projectile_faces, projectile_nodes, contact_params[C_RIGID] > 0.0, contact_params[C_RADIUS],
                 contact_params[C_MARGIN], contact_params[C_ALPHA], contact_params[C_FRICTION], dt_new,

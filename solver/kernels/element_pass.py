@@ -224,7 +224,15 @@ def element_pass(x, v, conn, material, mp, vol0, vol, dev_stress, pressure, plas
                 # FB viscous hourglass, Radioss shvis3: c = h/4 rho c V^(2/3); off for failing elements.
                 # its force is -hg_node + hg_tensor b / V (hex8.viscous_hourglass), so the tensor part
                 # joins the stress: T = sigma - hg_tensor / V
-                coefficient = 0.25 * hourglass_coef * rho * c * np.cbrt(volume * volume)
+                c_hourglass = c
+                if mp[mi, P.HOURGLASS_SHEAR] > 0.0:
+                    # soft, nearly incompressible solid (gelatin: G/K ~ 4e-4): the hourglass modes
+                    # are isochoric to first order and only its shear stiffness resists them
+                    # (Flanagan & Belytschko 1981 stiffness form with 2G; Belytschko & Bindeman
+                    # 1993); a bulk-speed viscosity, 50x larger, damps the gel's real flow
+                    c_hourglass = np.sqrt((4.0 / 3.0) * mp[mi, P.SHEAR] / rho)
+                coefficient = (0.25 * hourglass_coef * mp[mi, P.HOURGLASS_SCALE] * rho * c_hourglass
+                               * np.cbrt(volume * volume))
                 hourglass_energy[e] += viscous_hourglass(xe, ve, L, coefficient, hg_tensor, hg_node,
                                                          hourglass_previous, e) * dt_old
                 T00 -= hg_tensor[0, 0] * inv_volume; T01 -= hg_tensor[0, 1] * inv_volume

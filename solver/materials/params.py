@@ -45,6 +45,8 @@ RATE_ON = 24       # 1.0: Johnson-Cook strain-rate term active
 THERMAL_ON = 25    # 1.0: Johnson-Cook thermal softening active
 T_INITIAL = 26
 RIGID = 27         # 1.0: element belongs to a rigid body (no stress update)
+HOURGLASS_SHEAR = 28   # 1.0: hourglass viscosity scaled by the shear wave speed (Material.hourglass_wave)
+HOURGLASS_SCALE = 29   # factor on the model's hourglass coefficient (Material.hourglass_scale)
 NPARAM = 32
 
 NO_CUTOFF = -1e300
@@ -76,6 +78,8 @@ def pack_material(mat: Material, *, strain_rate: bool = True, thermal_softening:
         row[T_MELT] = st.melt_temperature
         row[RATE_ON] = 1.0 if strain_rate else 0.0
         row[THERMAL_ON] = 1.0 if thermal_softening and st.m > 0.0 else 0.0
+    row[HOURGLASS_SHEAR] = 1.0 if mat.hourglass_wave == "shear" else 0.0
+    row[HOURGLASS_SCALE] = mat.hourglass_scale
     row[CP] = mat.specific_heat
     row[TAYLOR_QUINNEY] = mat.taylor_quinney if mat.specific_heat > 0 else 0.0
     eos = mat.eos

@@ -103,6 +103,12 @@ class Material:
     specific_heat: float = 0.0           # c_p [J/(kg·K)], for adiabatic heating
     taylor_quinney: float = 0.9          # fraction of plastic work turned into heat
     initial_temperature: float = 293.0   # [K]
+    # wave speed of the viscous hourglass coefficient (solver/kernels/element_pass.py):
+    # "dilatational" sqrt((K + 4G/3)/ρ), Flanagan–Belytschko 1981 as in LS-DYNA IHQ 1-3 and
+    # Radioss Isolid 1; "shear" sqrt(4G/(3ρ)) for nearly incompressible soft solids, whose
+    # hourglass modes (isochoric to first order) only the shear stiffness resists
+    hourglass_wave: str = "dilatational"
+    hourglass_scale: float = 1.0         # factor on the model's hourglass coefficient for this material
     description: str = ""
     sources: dict[str, str] = field(default_factory=dict)
 
@@ -138,6 +144,10 @@ def validate_material(mat: Material) -> None:
              f"must be a finite positive number (got {value!r})")
 
     finite_positive(mat.density, "density")
+    need(mat.hourglass_wave in ("dilatational", "shear"), "hourglass_wave",
+         f"must be 'dilatational' or 'shear' (got {mat.hourglass_wave!r})")
+    need(math.isfinite(mat.hourglass_scale) and 0.0 <= mat.hourglass_scale <= 10.0, "hourglass_scale",
+         f"must be in [0, 10] (got {mat.hourglass_scale!r})")
     need(math.isfinite(mat.shear_modulus) and mat.shear_modulus >= 0.0, "shear_modulus",
          f"must be finite and >= 0 (got {mat.shear_modulus!r})")
     eos = mat.eos
@@ -180,9 +190,9 @@ def validate_material(mat: Material) -> None:
 # ------------------------------------------------------------------------------------------
 # The library
 # ------------------------------------------------------------------------------------------
-GELATIN_10PCT_4C = Material(
-    name="gelatin-10pct-4C",
-    description="10 % (Fackler) ballistic gelatin, 250 Bloom, conditioned at 4 °C",
+GELATIN_10PCT_4C_CARD = Material(
+    name="gelatin-10pct-4C-card",
+    description="10 % (Fackler) ballistic gelatin, 250 Bloom, 4 °C: the published Zochowski 2019 card",
     density=1030.0,                       # [C] Zochowski 2019 card (§1a)
     shear_modulus=0.85e6,                 # [C] Zochowski 2019, MAT_010 G (§1c)
     strength=J2LinearHardening(
@@ -197,8 +207,36 @@ GELATIN_10PCT_4C = Material(
     pressure_cutoff=-0.014e6,
     specific_heat=0.0, taylor_quinney=0.0,   # no thermal model for gelatin (isothermal)
     initial_temperature=CELSIUS_0 + 4.0,  # [V] FBI protocol conditioning 4 °C (§1a)
+    # [A] G/K = 3.6e-4: hourglass viscosity on the shear wave speed (32 m/s, not 1520 m/s), see
+    # Material.hourglass_wave; with the bulk speed the hourglass work was 2-5x the gel's internal
+    # energy and stopped the calibration BB at half its depth (notes on issue #3)
+    hourglass_wave="shear",
+    # [A] and a third of the default coefficient: measured on the calibration BB (preview), the
+    # hourglass work fell from 28 % to 12 % of the internal work while the depth moved 3 %
+    # (56.5 -> 58.4 mm): the modes stay controlled, only the numerical dissipation goes
+    hourglass_scale=0.3,
     sources={"card": "Zochowski 2019, 12th Eur. LS-DYNA Conf. (MaterialMap)",
              "eos": "derived from the polynomial card (physics_reference §1b)"},
+)
+
+# The default gelatin: the card above with its flow stress calibrated on the FBI BB shot (issue
+# #3: "if the published gelatin constants miss it, calibrate the gelatin model on this shot").
+# With the card's 0.22 MPa the 4.5 mm BB at 179.8 m/s went ~100 mm deep at the standard preset
+# (94.5 mm and still moving at 23 m/s at 1.5 ms), past the 85 ± 10 mm of the protocol: the
+# quasi-static yield misses the gel's rate-hardened strength at 10^3-10^4 /s, which sets the
+# Poncelet strength term that stops a slow BB (R ≈ 1.95 MPa, physics_reference §1d). Raising the
+# yield to 0.5 MPa (one parameter, all else the card) gave 84.6 mm at `standard`; the check at
+# 150 / 210 m/s is the `bb-velocity-trend` case. Measured values: the issue #3 note and README.
+GELATIN_10PCT_4C = GELATIN_10PCT_4C_CARD.with_(
+    name="gelatin-10pct-4C",
+    description="10 % ballistic gelatin at 4 °C: Zochowski 2019 card, flow stress calibrated on the FBI BB shot",
+    strength=J2LinearHardening(
+        yield_stress=0.5e6,               # [D] calibrated: BB 179.8 m/s -> 84.6 mm (standard preset)
+        hardening_modulus=0.001e6,        # [C] Zochowski 2019, EH (§1c)
+    ),
+    sources={"card": "Zochowski 2019, 12th Eur. LS-DYNA Conf. (MaterialMap)",
+             "eos": "derived from the polynomial card (physics_reference §1b)",
+             "yield": "calibrated on the FBI 4.5 mm BB shot (solver/verify/validation.py bb-calibration)"},
 )
 
 GELATIN_10PCT_4C_POLYNOMIAL = GELATIN_10PCT_4C.with_(
@@ -230,7 +268,11 @@ LEAD = Material(
                          melt_temperature=760.0),                     # [C] Flores-Johnson 2011
     eos=MieGruneisen(c0=2010.0, s=1.54, gamma0=2.84, a=0.54),          # [C] Radioss "Plumbum" (§2d)
     specific_heat=124.0,                 # [C] Flores-Johnson 2011 (§2b)
-    sources={"strength": "Zochowski 2019", "eos": "Altair Radioss manual (MaterialMap)"},
+    # [C] Zochowski 2019 MAT_107 failure "D1 = 3" (§2b): the expanding V-MAX core sheds lead
+    # instead of crushing single elements until the time step collapses
+    erosion_plastic_strain=3.0,
+    sources={"strength": "Zochowski 2019", "eos": "Altair Radioss manual (MaterialMap)",
+             "erosion": "Zochowski 2019 D1 = 3"},
 )
 
 COPPER_OFHC = Material(
@@ -298,10 +340,11 @@ STEEL_BB = STEEL_1006.with_(
 )
 
 LIBRARY: dict[str, Material] = {m.name: m for m in (
-    GELATIN_10PCT_4C, GELATIN_10PCT_4C_POLYNOMIAL, STEEL_1006, LEAD, COPPER_OFHC, GILDING_METAL,
+    GELATIN_10PCT_4C, GELATIN_10PCT_4C_CARD, GELATIN_10PCT_4C_POLYNOMIAL, STEEL_1006, LEAD, COPPER_OFHC, GILDING_METAL,
     POLYMER_TIP, STEEL_42CRMO4, STEEL_ELASTIC, STEEL_BB)}
 
-GELATIN_PRESETS = {"10pct-4C": GELATIN_10PCT_4C, "10pct-4C-polynomial": GELATIN_10PCT_4C_POLYNOMIAL}
+GELATIN_PRESETS = {"10pct-4C": GELATIN_10PCT_4C, "10pct-4C-card": GELATIN_10PCT_4C_CARD,
+                   "10pct-4C-polynomial": GELATIN_10PCT_4C_POLYNOMIAL}
 
 
 def get_material(name: str) -> Material:

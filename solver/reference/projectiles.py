@@ -26,6 +26,13 @@ class ProjectileInfo:
     materials: tuple[str, ...]     # material library names of its parts
     description: str
     sources: dict[str, str] = field(default_factory=dict)
+    # Forrestal nose-shape factor N: the mean normal pressure of the target flow on the nose is
+    # N ρ v² (cavity-expansion penetration theory, Forrestal, Altman, Cargile, Hanchak 1994,
+    # Int J Impact Eng 15(4): tangent ogive of calibre-radius-head ψ: N = (8ψ − 1)/(24ψ²);
+    # hemisphere 0.5; flat 1). Used by the effects planner to decide rigid or deformable.
+    nose_factor: float = 1.0
+    # materials the gel touches (the nose and outside); () means all of `materials`
+    exposed_materials: tuple[str, ...] = ()
 
     def public(self) -> dict:
         """The catalogue entry in edge units (mm, g), as the API and CLI show it."""
@@ -51,6 +58,10 @@ BULLET_7N6 = ProjectileInfo(
                 "~5 mm air cavity in the nose: the centre of mass lies towards the tail.",
     sources={"dimensions": "Fackler, Surinchak, Malinowski, Bowen 1984, J Trauma 24(3)",
              "construction": "DiMaio, Gunshot Wounds; Fackler's AK-74 description (nose cavity ~5 mm)"},
+    # [D] tangent ogive of 17.5 mm virtual length on a 2.805 mm radius (solver/projectiles/library.py):
+    # ogive radius (17.5² + 2.805²)/(2·2.805) = 56.0 mm, ψ = 9.98, N = (8ψ − 1)/(24ψ²) = 0.033
+    nose_factor=0.033,
+    exposed_materials=("steel-1006",),   # [V] copper-plated steel jacket (plating folded in, library.py)
 )
 
 BULLET_VMAX = ProjectileInfo(
@@ -64,6 +75,9 @@ BULLET_VMAX = ProjectileInfo(
     description="Expanding varmint bullet: polymer tip in a cavity ahead of a lead core, thin "
                 "gilding-metal jacket; expands violently on impact.",
     sources={"construction": "Hornady product text (§3b)", "mass": "60 gr 5.45×39 V-MAX"},
+    # [D] tangent ogive of 8.64 mm virtual length on 2.805 mm: ogive radius 14.7 mm, ψ = 2.62, N = 0.121
+    nose_factor=0.121,
+    exposed_materials=("polymer-tip", "gilding-metal"),   # [C] polymer tip ahead of the jacket mouth
 )
 
 
@@ -75,6 +89,7 @@ def steel_sphere_info(diameter: float, density: float = 7850.0) -> ProjectileInf
         twist=None, axisymmetric=True, materials=("steel-bb",),
         description="Solid carbon-steel sphere (gelatin calibration BB when 4.5 mm).",
         sources={"mass": "[D] ρ 7850 kg/m³ × sphere volume (physics_reference §1d)"},
+        nose_factor=0.5,               # [D] hemispherical nose (Forrestal 1994)
     )
 
 

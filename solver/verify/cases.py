@@ -398,7 +398,14 @@ CASES: dict[str, Callable[[], list[VerifyResult]]] = {
 }
 
 
-SLOW_CASES: set[str] = set()      # long validation cases, run with --slow (issue #3 adds them)
+def _validation_cases():
+    from solver.verify.validation import VALIDATION_CASES
+    return VALIDATION_CASES
+
+
+CASES.update(_validation_cases())
+# long validation cases against gelatin shots (solver/verify/validation.py), run with --slow
+SLOW_CASES: set[str] = set(_validation_cases())
 
 
 def run_case(name: str) -> list[VerifyResult]:

@@ -21,7 +21,6 @@ import pytest
 
 from hard_cases import (BY_NAME, CASES, MAX_BALANCE_ERROR, MAX_HOURGLASS_FRACTION, MAX_PENETRATION_RATIO,
                         MIN_DT_FRACTION, health, max_edge_aspect, nonfinite_arrays, run_hard)
-from solver.simulation import WatchdogError
 
 # (case, variant, gate) -> what was measured (small variants, preview preset, 1 thread; issue #8
 # note to the lead). Full variants carry a mark only where one was measured.
@@ -29,24 +28,23 @@ _PEN = ("measured {:.3f} (gate 0.2): the worst depth is reached within the first
         "steps; see issue #8 note")
 _HG = "measured hourglass / internal work {:.3f} (gate 0.1){}; see issue #8 note"
 KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
-    ("7n6_1500", "small", "penetration"): _PEN.format(0.245),
-    ("7n6_1500", "small", "hourglass"): _HG.format(0.695, ", mostly in the deforming steel core and lead"),
-    ("oblique_45", "small", "penetration"): _PEN.format(0.500),
-    ("oblique_45", "small", "hourglass"): _HG.format(0.646, " in the gel"),
-    ("side_on_90", "small", "penetration"): _PEN.format(0.455),
-    ("spin_yaw_5", "small", "penetration"): _PEN.format(0.490),
-    ("spin_yaw_5", "small", "hourglass"): _HG.format(0.220, " in the gel"),
-    ("lead_sphere_1000", "small", "penetration"): _PEN.format(0.209),
-    ("lead_sphere_1000", "small", "hourglass"): _HG.format(1.40, ", 30.7 J of hourglass against 4.8 J internal "
-                                                                 "in the lead (quarter model)"),
-    ("short_block_exit", "small", "penetration"): _PEN.format(0.424),
-    ("short_block_exit", "small", "hourglass"): _HG.format(0.183, " in the gel"),
+    # re-measured after the gel hourglass change (shear wave speed, 0.3x coefficient) and the
+    # BB-calibrated gel flow stress (0.5 MPa), 2026-12-16
+    ("7n6_1500", "small", "penetration"): _PEN.format(0.222),
+    ("7n6_1500", "small", "hourglass"): _HG.format(0.722, ", mostly in the deforming steel core and lead"),
+    ("oblique_45", "small", "penetration"): _PEN.format(0.499),
+    ("oblique_45", "small", "hourglass"): _HG.format(0.386, " in the gel"),
+    ("side_on_90", "small", "penetration"): _PEN.format(0.466),
+    ("spin_yaw_5", "small", "penetration"): _PEN.format(0.496),
+    ("lead_sphere_1000", "small", "penetration"): _PEN.format(0.208),
+    ("lead_sphere_1000", "small", "hourglass"): _HG.format(1.45, ", in the lead (quarter model, 2 elements "
+                                                                 "per radius)"),
+    ("short_block_exit", "small", "penetration"): _PEN.format(0.411),
     ("graded_ar10", "small", "penetration"): _PEN.format(0.294),
-    ("graded_ar10", "small", "hourglass"): _HG.format(0.223, " in the gel"),
-    ("long_2ms", "small", "hourglass"): _HG.format(0.201, " in the gel, steady from 0.5 to 2 ms"),
-    # the one full variant measured so far (10 s)
+    ("graded_ar10", "small", "hourglass"): _HG.format(0.129, " in the gel"),
+    ("long_2ms", "small", "hourglass"): _HG.format(0.177, " in the gel"),
+    # the one full variant measured so far (10 s, before the gel changes: penetration 0.476)
     ("short_block_exit", "full", "penetration"): _PEN.format(0.476),
-    ("short_block_exit", "full", "hourglass"): _HG.format(0.155, " in the gel"),
 }
 # thread checks in the default suite: a rigid bullet in a full 3D model (spin, contact, rigid
 # body) and a deformable one (metal plasticity, thousands of steps)
@@ -180,9 +178,8 @@ def test_one_and_two_threads_bitwise_identical(name, tmp_path):
 
 
 # ------------------------------------------------------------------------------- default preset
-@pytest.mark.xfail(strict=True, raises=WatchdogError,
-                   reason="measured: the watchdog stops the run, energy balance error +35.8 % at 0.0118 ms "
-                          "(step 2921), last time-step element 3343 (steel-1006); see issue #8 note")
+# (was stopped by the energy watchdog, +35.8 % at 0.0118 ms, before the free-node contact fix and
+# the gel hourglass change of 2026-12-16; now runs through)
 def test_7n6_at_1500_m_s_runs_at_the_standard_preset(tmp_path):
     """The 7N6 at 1500 m/s deforms (planner); at the scene's default preset its small variant must
     still run to the end within the energy gate."""

@@ -62,14 +62,16 @@ def test_woundsim_run_cli_writes_every_file(tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
 
 
-@pytest.mark.parametrize("bullet", ["7n6", "vmax-5.45"])
-def test_small_bullet_scene_runs_end_to_end(tmp_path, bullet):
+@pytest.mark.parametrize("bullet, rigid", [("7n6", True), ("vmax-5.45", False)])
+def test_small_bullet_scene_runs_end_to_end(tmp_path, bullet, rigid):
     scene = parse_scene({"projectile": bullet, "impact_velocity_m_s": 918, "preset": "preview",
                          "block": {"length_mm": 40, "width_mm": 20, "height_mm": 20}, "end_time_ms": 0.015,
                          "title": bullet})
     run_case(scene, tmp_path / bullet)
     summary = _check_case_folder(tmp_path / bullet, bullet)
-    assert summary["model"]["rigid_projectile"] is False     # both deform at 918 m/s (planner)
+    # planner: the 7N6's ogive sees a mean nose pressure of ~29 MPa against a 350 MPa steel jacket
+    # (rigid); the V-MAX's polymer tip ~105 MPa against 70 MPa (deforms)
+    assert summary["model"]["rigid_projectile"] is rigid
 
 
 def test_compare_draws_both_cases_on_one_plot(tmp_path):

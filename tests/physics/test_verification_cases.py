@@ -5,10 +5,15 @@ physics_reference.md §5b/§6); they are written in solver/verify/cases.py besid
 """
 import pytest
 
-from solver.verify.cases import CASES, run_case
+from solver.verify.cases import CASES, SLOW_CASES, run_case
 
 
-@pytest.mark.parametrize("case", list(CASES))
+def _marked(case):
+    # the validation shots against gelatin (solver/verify/validation.py) take minutes each
+    return pytest.param(case, marks=pytest.mark.slow) if case in SLOW_CASES else case
+
+
+@pytest.mark.parametrize("case", [_marked(c) for c in CASES])
 def test_verification_case(case):
     results = run_case(case)
     assert results, f"{case} returned no result"

@@ -111,6 +111,7 @@ function applySchema() {
 function gelatinName(g) {
   if (g === "10pct-4C") return "10 % at 4 °C (standard)";
   if (g === "10pct-4C-polynomial") return "10 % at 4 °C, polynomial EOS";
+  if (g === "10pct-4C-card") return "10 % at 4 °C, published card (uncalibrated yield)";
   return g;
 }
 

@@ -1,0 +1,81 @@
+"""The effects planner keeps each effect where the scene calls for it and drops it where it does
+not (issue #7), and says why; forced decisions are marked as such."""
+import pytest
+
+from solver.effects import RIGID_PRESSURE_FRACTION, plan_effects
+from solver.scene import parse_scene
+
+
+def _plan(**scene):
+    effects = plan_effects(parse_scene(scene))
+    return effects, {d.name: d for d in effects.decisions}
+
+
+def test_calibration_bb_is_a_rigid_quarter_model_without_metal_physics():
+    effects, why = _plan(projectile="bb-4.5", impact_velocity_m_s=179.8,
+                         block={"length_mm": 150, "width_mm": 80, "height_mm": 80})
+    assert effects.model_extent == "quarter"
+    assert effects.rigid_projectile is True
+    assert not effects.thermal_softening and not effects.strain_rate and not effects.spin
+    assert "MPa" in why["rigid_projectile"].reason and "quarter" in why["model_extent"].reason
+
+
+def test_7n6_at_918_is_rigid_but_at_1500_it_deforms():
+    # mean nose pressure N ρ v²: 0.033 · 1030 · 918² = 29 MPa < 20 % of the 350 MPa jacket;
+    # at 1500 m/s 76 MPa > 70 MPa
+    slow, why_slow = _plan(projectile="7n6", impact_velocity_m_s=918)
+    fast, why_fast = _plan(projectile="7n6", impact_velocity_m_s=1500)
+    assert slow.rigid_projectile is True and "29 MPa" in why_slow["rigid_projectile"].reason
+    assert fast.rigid_projectile is False and "76 MPa" in why_fast["rigid_projectile"].reason
+    assert fast.thermal_softening and fast.strain_rate          # deforming metal heats and is rate-hardened
+    assert RIGID_PRESSURE_FRACTION * 350e6 == pytest.approx(70e6)
+
+
+def test_expanding_bullet_and_lead_sphere_deform():
+    vmax, why = _plan(projectile="vmax-5.45", impact_velocity_m_s=918)
+    assert vmax.rigid_projectile is False and "polymer-tip" in why["rigid_projectile"].reason
+    lead, _ = _plan(projectile={"type": "sphere", "diameter_mm": 6, "material": "lead"}, impact_velocity_m_s=1000)
+    assert lead.rigid_projectile is False
+    steel, _ = _plan(projectile={"type": "sphere", "diameter_mm": 6, "material": "steel-1006"},
+                     impact_velocity_m_s=180)
+    assert steel.rigid_projectile is True
+
+
+@pytest.mark.parametrize("scene, extent", [
+    ({"yaw_deg": 0, "spin": False}, "quarter"),
+    ({"yaw_deg": 3, "spin": False}, "half"),                         # yaw in the x-z plane
+    ({"yaw_deg": 3, "spin": False, "yaw_plane_deg": 45}, "full"),    # yaw out of the symmetry planes
+    ({"yaw_deg": 3, "spin": True}, "full"),                          # spin: 3-D precession
+    ({"yaw_deg": 0, "spin": False, "impact_offset_mm": [0, 5]}, "full"),
+    ({"yaw_deg": 0, "spin": False, "obliquity_deg": 30}, "half"),
+    ({"yaw_deg": 0, "spin": False, "block": {"length_mm": 300, "width_mm": 120, "height_mm": 100}}, "half"),
+])
+def test_model_extent_follows_the_symmetry_of_the_shot(scene, extent):
+    effects, _ = _plan(projectile="7n6", impact_velocity_m_s=918, **scene)
+    assert effects.model_extent == extent
+
+
+def test_spin_only_where_it_acts():
+    no_yaw, why = _plan(projectile="7n6", yaw_deg=0, spin=True)
+    assert no_yaw.spin is False and "zero yaw" in why["spin"].reason
+    yawed, why = _plan(projectile="7n6", yaw_deg=2, spin=True)
+    assert yawed.spin is True and "rad/s" in why["spin"].reason
+    sphere, why = _plan(projectile="bb-4.5", impact_velocity_m_s=180, block={"width_mm": 80, "height_mm": 80})
+    assert sphere.spin is False and "sphere" in why["spin"].reason
+
+
+def test_shock_eos_and_friction_only_where_they_matter():
+    fast, _ = _plan(projectile="7n6", impact_velocity_m_s=918)
+    assert fast.shock_eos is True and fast.friction is False
+    creeping, why = _plan(projectile="bb-4.5", impact_velocity_m_s=5, block={"width_mm": 80, "height_mm": 80})
+    assert creeping.shock_eos is False and "within" in why["shock_eos"].reason
+    rough, _ = _plan(projectile="7n6", friction_coefficient=0.1)
+    assert rough.friction is True
+
+
+def test_forced_decisions_are_kept_and_marked():
+    effects, why = _plan(projectile="7n6", impact_velocity_m_s=918,
+                         effects={"rigid_projectile": False, "model_extent": "full"})
+    assert effects.rigid_projectile is False and effects.model_extent == "full"
+    assert why["rigid_projectile"].forced and "planner: True" in why["rigid_projectile"].reason
+    assert why["model_extent"].forced and not why["shock_eos"].forced
