@@ -73,3 +73,42 @@ def format_kernel(result: dict) -> str:
             f"(min {result['ns_per_element_cycle_min']:.0f}, max {result['ns_per_element_cycle_max']:.0f}, "
             f"{result['runs']} runs x {result['steps_per_run']} steps); compile/cache load "
             f"{result['compile_s']:.2f} s; {result['bytes_per_element']:.0f} bytes per element")
+
+
+def bench_contact(projectile: str = "7n6", velocity: float = 918.0, preset: str = "preview",
+                  threads: int = 1, warm_s: float = 30e-6, steps: int = 200, runs: int = 3) -> dict:
+    """Share of the cycle that the contact adds (issue #3: target under 30 %).
+
+    Two identical case models of the validation shot (300 x 120 x 120 mm block, quarter model, the
+    planner's rigid/deformable choice):
+    one is advanced `warm_s` into the block with contact so the bullet is embedded and the channel
+    open; then `steps` cycles are timed with contact, and the same number on the twin model
+    without contact (same mesh, same element and node passes). Medians of `runs`."""
+    import numba
+
+    from solver.builder import build_case
+    from solver.scene import parse_scene
+    from solver.simulation import Simulation
+    numba.set_num_threads(threads)
+    scene = parse_scene({"projectile": projectile, "impact_velocity_m_s": velocity, "yaw_deg": 0, "spin": False,
+                         "preset": preset, "block": {"length_mm": 300, "width_mm": 120, "height_mm": 120},
+                         "outputs": {"vtkhdf": False, "vtp": False, "plots": False}})
+    with_contact = build_case(scene)
+    bare = build_case(scene)
+    sim = Simulation(with_contact.model, contact=with_contact.contact, rigid=with_contact.rigid,
+                     max_energy_error=None)
+    sim.advance(warm_s)
+    twin = Simulation(bare.model, contact=None, rigid=bare.rigid, max_energy_error=None)
+    twin.start()
+    twin._cycles(steps, math.inf)                     # warm-up
+    timed = {"contact": [], "no_contact": []}
+    for _ in range(runs):
+        for name, s in (("contact", sim), ("no_contact", twin)):
+            start = time.perf_counter()
+            s._cycles(steps, math.inf)
+            timed[name].append((time.perf_counter() - start) / steps / s.model.n_elements * 1e9)
+    on, off = statistics.median(timed["contact"]), statistics.median(timed["no_contact"])
+    return {"projectile": projectile, "velocity_m_s": velocity, "preset": preset, "threads": threads,
+            "elements": with_contact.model.n_elements, "rigid_projectile": with_contact.rigid is not None,
+            "ns_per_element_cycle_with_contact": on, "ns_per_element_cycle_without_contact": off,
+            "contact_share": (on - off) / off, "steps_per_run": steps, "runs": runs}

@@ -23,6 +23,13 @@ def add_solver_commands(sub: argparse._SubParsersAction) -> None:
     k.add_argument("--runs", type=int, default=5)
     k.add_argument("--json", action="store_true")
     k.set_defaults(func=_bench_kernel)
+    c = bench_sub.add_parser("contact", help="share of the cycle the contact adds (bullet embedded in gel)")
+    c.add_argument("--projectile", default="7n6")
+    c.add_argument("--velocity", type=float, default=918.0, help="impact velocity [m/s]")
+    c.add_argument("--preset", default="preview", choices=("preview", "standard", "fine", "reference"))
+    c.add_argument("--threads", type=int, default=1)
+    c.add_argument("--json", action="store_true")
+    c.set_defaults(func=_bench_contact)
 
     p = sub.add_parser("run", help="simulate a scene (YAML or JSON) and write every result into a folder")
     p.add_argument("scene", help="scene file (.yaml, .yml or .json)")
@@ -89,6 +96,19 @@ def _bench_kernel(args) -> int:
     from solver.bench import bench_kernel, format_kernel
     result = bench_kernel(args.elements, args.threads, runs=args.runs)
     print(json.dumps(result, indent=2) if args.json else format_kernel(result))
+    return 0
+
+
+def _bench_contact(args) -> int:
+    from solver.bench import bench_contact
+    r = bench_contact(args.projectile, args.velocity, args.preset, args.threads)
+    if args.json:
+        print(json.dumps(r, indent=2))
+    else:
+        print(f"{r['projectile']} at {r['velocity_m_s']:g} m/s, {r['preset']}, {r['elements']} elements, "
+              f"{r['threads']} thread(s): {r['ns_per_element_cycle_with_contact']:.0f} ns per element-cycle with "
+              f"contact, {r['ns_per_element_cycle_without_contact']:.0f} without: contact adds "
+              f"{r['contact_share']:.0%}")
     return 0
 
 

@@ -157,11 +157,31 @@ class Simulation:
                 f"({self.dt_initial:.3e} s) at t = {time * 1e3:.4f} ms, step {self.steps}: element "
                 f"{self._element_label(element)} is being crushed or distorted")
         if status == STATUS_NONFINITE:
-            raise WatchdogError(f"non-finite velocity or time step at t = {time * 1e3:.4f} ms, step {self.steps} "
-                                f"(last time-step element {self._element_label(element)})")
+            raise WatchdogError(f"non-finite velocity or time step at t = {time * 1e3:.4f} ms, step {self.steps}: "
+                                f"{self._nonfinite_origin()} (last time-step element "
+                                f"{self._element_label(element)})")
         assert status == STATUS_OK
         if self.contact is not None and self._contact_stats[3] > 0:
             raise RuntimeError("contact search buffers overflowed: too many faces near the projectile")
+
+    def _nonfinite_origin(self) -> str:
+        """Where the non-finite values are: each step a NaN spreads from its node one element
+        layer outwards, so the origin is the bad node nearest the centre of the bad region
+        (in initial coordinates, as the current ones are NaN there)."""
+        m = self.model
+        bad_node = ~(np.isfinite(m.x).all(axis=1) & np.isfinite(m.v).all(axis=1))
+        bad_element = ~np.isfinite(m.dev_stress).all(axis=1) | ~np.isfinite(m.pressure) | bad_node[m.conn].any(axis=1)
+        if not bad_node.any() and not bad_element.any():
+            return "no non-finite node or element found (the time step itself)"
+        elements = np.flatnonzero(bad_element)
+        node = -1
+        if bad_node.any():
+            nodes = np.flatnonzero(bad_node)
+            centre = m.x0[nodes].mean(axis=0)
+            node = int(nodes[np.argmin(((m.x0[nodes] - centre) ** 2).sum(axis=1))])
+        holding = [int(e) for e in elements if node >= 0 and node in m.conn[e]] or [int(elements[0])]
+        return (f"{int(bad_node.sum())} nodes and {len(elements)} elements non-finite, centred on node {node} "
+                f"of element {self._element_label(holding[0])}")
 
     def _element_label(self, element: int) -> str:
         m = self.model

@@ -48,9 +48,6 @@ def test_a_nan_velocity_stops_the_run_and_says_so():
     assert sim.steps < 30, "the run went on past the NaN"
 
 
-@pytest.mark.xfail(strict=True, reason="the NaN watchdog names the last time-step element, not where the "
-                                       "NaN is (measured: NaN at a node of elements 86-129, message names "
-                                       "element 36); see issue #8 note")
 def test_a_nan_velocity_is_reported_where_it_is():
     model, sim = _running_box()
     node = _centre_node(model)
