@@ -181,7 +181,7 @@ def _build_dynamic_grid(x, face_nodes, faces, n_faces, cell, origin_out, dims_ou
 
 @numba.njit(cache=True)
 def collect_pairs(x, mass, face_nodes, face_sign, masters, n_masters, slaves, n_slaves, master_rigid,
-                  depth_limit_factor, grid_cell, origin, dims, ptr, ids, cells_of, pairs, n_pairs):
+                  slave_rigid, depth_limit_factor, grid_cell, origin, dims, ptr, ids, cells_of, pairs, n_pairs):
     """Find, for each of slaves[:n_slaves], the nearest active master face it penetrates and
     append (slave, face, weights, depth, normal, m_eff, size) rows to `pairs`. Returns the new
     pair count, or -1 if a buffer overflowed."""
@@ -234,7 +234,10 @@ def collect_pairs(x, mass, face_nodes, face_sign, masters, n_masters, slaves, n_
         for m in range(4):
             m_face += row[2 + m] * mass[face_nodes[best, m]]
         ms = mass[s]
-        row[10] = ms if master_rigid else ms * m_face / (ms + m_face)
+        # effective mass of the pair: the two-body reduced mass, or the free side's mass where
+        # the other side is a rigid body (its nodal share of the body's mass says nothing about
+        # how hard it pushes: a fine rigid-bullet mesh must not soften the contact)
+        row[10] = ms if master_rigid else m_face if slave_rigid else ms * m_face / (ms + m_face)
         row[12] = 1.0 if master_rigid else 0.0
         n_pairs += 1
     return n_pairs

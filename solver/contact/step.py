@@ -112,7 +112,7 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
     grid_cell = 2.0 * max(min_size, 1e-6) if n_target > 0 else projectile_radius
     # projectile nodes against target faces
     n_pairs = collect_pairs(x, mass, face_nodes, signs, masters, n_target, projectile_nodes,
-                            projectile_nodes.shape[0], False, 0.5, grid_cell,
+                            projectile_nodes.shape[0], False, projectile_rigid, 0.5, grid_cell,
                             grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, pairs, 0)
     if n_pairs < 0:
         stats[STAT_TOO_MANY] = 1.0
@@ -135,7 +135,7 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
         psize = min(psize, size)
     cell2 = max(2.0 * psize, 0.25 * projectile_radius)
     total = collect_pairs(x, mass, face_nodes, signs, masters, n_proj, slaves, n_slaves, projectile_rigid,
-                          0.5, cell2, grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, pairs, n_pairs)
+                          False, 0.5, cell2, grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, pairs, n_pairs)
     if total < 0:
         stats[STAT_TOO_MANY] = 1.0
         total = n_pairs

@@ -28,21 +28,20 @@ _PEN = ("measured {:.3f} (gate 0.2): the worst depth is reached within the first
         "steps; see issue #8 note")
 _HG = "measured hourglass / internal work {:.3f} (gate 0.1){}; see issue #8 note"
 KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
-    # re-measured after the gel hourglass change (shear wave speed, 0.3x coefficient) and the
-    # BB-calibrated gel flow stress (0.5 MPa), 2026-12-16
+    # re-measured after the gel hourglass change (shear wave speed, 0.3x coefficient), the
+    # BB-calibrated gel flow stress (0.5 MPa) and the rigid-side contact mass, 2026-12-16
     ("7n6_1500", "small", "penetration"): _PEN.format(0.222),
     ("7n6_1500", "small", "hourglass"): _HG.format(0.722, ", mostly in the deforming steel core and lead"),
-    ("oblique_45", "small", "penetration"): _PEN.format(0.499),
-    ("oblique_45", "small", "hourglass"): _HG.format(0.386, " in the gel"),
-    ("side_on_90", "small", "penetration"): _PEN.format(0.466),
-    ("spin_yaw_5", "small", "penetration"): _PEN.format(0.496),
+    ("oblique_45", "small", "penetration"): _PEN.format(0.500),
+    ("oblique_45", "small", "hourglass"): _HG.format(0.269, " in the gel"),
+    ("side_on_90", "small", "penetration"): _PEN.format(0.498),
+    ("spin_yaw_5", "small", "penetration"): _PEN.format(0.497),
     ("lead_sphere_1000", "small", "penetration"): _PEN.format(0.208),
     ("lead_sphere_1000", "small", "hourglass"): _HG.format(1.45, ", in the lead (quarter model, 2 elements "
                                                                  "per radius)"),
-    ("short_block_exit", "small", "penetration"): _PEN.format(0.411),
-    ("graded_ar10", "small", "penetration"): _PEN.format(0.294),
-    ("graded_ar10", "small", "hourglass"): _HG.format(0.129, " in the gel"),
-    ("long_2ms", "small", "hourglass"): _HG.format(0.177, " in the gel"),
+    ("short_block_exit", "small", "penetration"): _PEN.format(0.394),
+    ("graded_ar10", "small", "penetration"): _PEN.format(0.239),
+    ("long_2ms", "small", "hourglass"): _HG.format(0.164, " in the gel"),
     # the one full variant measured so far (10 s, before the gel changes: penetration 0.476)
     ("short_block_exit", "full", "penetration"): _PEN.format(0.476),
 }
