@@ -78,6 +78,7 @@ class CaseModel:
     symmetry: str
     impact_velocity: np.ndarray       # (3,) [m/s]
     spin_rate: float                  # [rad/s]
+    initial_axis: np.ndarray | None = None   # (3,) the bullet's axis (nose direction) at t = 0, yaw included
 
 
 def _gelatin(scene: Scene, shock_eos: bool) -> Material:
@@ -206,7 +207,7 @@ def build_case(scene: Scene) -> CaseModel:
     return CaseModel(scene, effects, preset, model, contact, rigid, projectile, projectile_node_ids,
                      projectile_element_ids, gel_element_ids, params["length"],
                      0.5 * max(params["width"], params["height"]), params["fine_size"], symmetry,
-                     velocity, spin_rate)
+                     velocity, spin_rate, initial_axis=R @ np.array([0.0, 0.0, 1.0]))
 
 
 def _rigid_set(model: Model, nodes: np.ndarray, velocity, omega, symmetry: str) -> RigidSet:

@@ -90,8 +90,11 @@ class CaseRecorder:
         if self.case.symmetry == "quarter":
             com[0] = 0.0; vel[0] = 0.0
         if self.case.rigid is not None:
+            # the body rotation R maps the mesh as built (yaw already applied) to now, so the
+            # axis is R times the initial axis, not R's third column (that was the yaw-free axis)
             R = self.case.rigid.state[3:12].reshape(3, 3)
-            axis = R[:, 2].copy()
+            axis0 = self.case.initial_axis if self.case.initial_axis is not None else np.array([0.0, 0.0, 1.0])
+            axis = R @ axis0
             omega = self.case.rigid.state[22:25].copy()
         else:
             axis = m.x[self.front_group].mean(axis=0) - m.x[self.rear_group].mean(axis=0)
