@@ -12,6 +12,7 @@ import numpy as np
 
 from solver.analysis.channel import permanent_channel
 from solver.analysis.energy_deposit import energy_deposit_profile
+from solver.analysis.penetration import deepest_inside
 from solver.analysis.stressed_zone import stressed_zone
 from solver.analysis.trajectory import analyse_trajectory
 from solver.builder import CaseModel
@@ -72,6 +73,11 @@ class CaseRecorder:
         self.speed = float(np.linalg.norm(case.impact_velocity))
         self.finish_reason = ""
         self.slow_since: float | None = None
+        # deepest projectile node inside live gel so far, over the element size (sampled with
+        # the histories; solver/analysis/penetration.py) and when/where it was
+        self.max_inside = 0.0
+        self.max_inside_at: tuple[float, int, int] | None = None
+        self._inside_where = np.full(2, -1, dtype=np.int64)
 
     # ---------------------------------------------------------------------------- sampling
     def next_event(self) -> float:
@@ -159,6 +165,11 @@ class CaseRecorder:
                            ("energy_external_work", a.external_work * f),
                            ("energy_balance_error", a.balance_error), ("time_step", sim.dt)):
             self.h[key].append(float(value))
+        inside = deepest_inside(m.x, m.conn, m.vol, m.alive, self.case.gel_element_ids,
+                                self.case.contact.projectile_nodes, self._inside_where)
+        if inside > self.max_inside:
+            self.max_inside = inside
+            self.max_inside_at = (float(sim.time), int(self._inside_where[0]), int(self._inside_where[1]))
         self.depth = max(0.0, float(z.max()))
         self.speed = float(np.linalg.norm(vel))
         if self.speed < STOP_SPEED:
@@ -280,7 +291,13 @@ class CaseRecorder:
             # energy lives mostly in the channel elements that erode
             "hourglass_to_internal_work": _r(float(h["energy_hourglass"][-1]
                                                   / max(h["energy_internal"][-1] + h["energy_eroded"][-1], 1e-300)), 4),
-            "max_penetration_to_element_size": _r(sim.max_penetration_ratio, 4),
+            # issue #3/#8: projectile nodes inside live gel elements, depth over the element size
+            # (geometric, every history sample); the contact's own pair-depth proxy beside it
+            "max_penetration_to_element_size": _r(self.max_inside, 4),
+            "max_penetration_at": None if self.max_inside_at is None else {
+                "time_ms": _r(self.max_inside_at[0] * 1e3, 4), "node": self.max_inside_at[1],
+                "element": self.max_inside_at[2]},
+            "max_contact_pair_depth_to_face_size": _r(sim.max_penetration_ratio, 4),
         }
         if case.rigid is None:
             headline["frontal_area_ratio"] = _r(self.frontal_area_ratio(), 3)

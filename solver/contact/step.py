@@ -46,14 +46,23 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
         touched_flag[n] = 0
     for k in range(N_STATS):
         stats[k] = 0.0
-    # projectile box and fastest projectile node
+    # live projectile surface nodes (a node all of whose elements eroded -- a shed lead fragment
+    # -- leaves the contact, as gel nodes do), their box and the fastest of them; they are listed
+    # in the slave buffer, which the target nodes reuse once the projectile's pairs are found
     lo = np.full(3, 1e300); hi = np.full(3, -1e300)
     vmax = 0.0
+    n_live_projectile = 0
     for i in range(projectile_nodes.shape[0]):
         n = projectile_nodes[i]
+        if not projectile_rigid and not node_is_live(n, node_slot_ptr, node_slots, alive):
+            continue                    # (a rigid body's elements carry no stress: all its nodes stay)
+        slaves[n_live_projectile] = n
+        n_live_projectile += 1
         for d in range(3):
             lo[d] = min(lo[d], x[n, d]); hi[d] = max(hi[d], x[n, d])
         vmax = max(vmax, np.sqrt(v[n, 0] ** 2 + v[n, 1] ** 2 + v[n, 2] ** 2))
+    if n_live_projectile == 0:
+        return 0, 1e300                 # the whole projectile has eroded: nothing left to touch
     pad = 0.5 * projectile_radius + vmax * dt
     wide_lo = lo - margin; wide_hi = hi + margin
     near_lo = lo - pad; near_hi = hi + pad
@@ -89,6 +98,17 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
                     n_target += 1
                     _, _, _, _, _, _, size = _face_geometry(x, face_nodes, f, 1.0)
                     min_size = min(min_size, size)
+    grid_cell = 2.0 * max(min_size, 1e-6) if n_target > 0 else projectile_radius
+    # projectile nodes against target faces
+    n_pairs = collect_pairs(x, mass, face_nodes, signs, masters, n_target, slaves,
+                            n_live_projectile, False, projectile_rigid, 0.5, grid_cell,
+                            grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, pairs, 0)
+    if n_pairs < 0:
+        stats[STAT_TOO_MANY] = 1.0
+        n_pairs = 0
+    # the worst projectile-node penetration into live target (the criterion)
+    for i in range(n_pairs):
+        stats[STAT_MAX_PENETRATION] = max(stats[STAT_MAX_PENETRATION], pairs[i, 6] / pairs[i, 11])
     # target nodes near the projectile
     n_slaves = 0
     i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, target_node_origin, target_node_cell, target_node_dims)
@@ -109,17 +129,6 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
                     slaves[n_slaves] = n
                     n_slaves += 1
 
-    grid_cell = 2.0 * max(min_size, 1e-6) if n_target > 0 else projectile_radius
-    # projectile nodes against target faces
-    n_pairs = collect_pairs(x, mass, face_nodes, signs, masters, n_target, projectile_nodes,
-                            projectile_nodes.shape[0], False, projectile_rigid, 0.5, grid_cell,
-                            grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, pairs, 0)
-    if n_pairs < 0:
-        stats[STAT_TOO_MANY] = 1.0
-        n_pairs = 0
-    # the worst projectile-node penetration into live target (the criterion)
-    for i in range(n_pairs):
-        stats[STAT_MAX_PENETRATION] = max(stats[STAT_MAX_PENETRATION], pairs[i, 6] / pairs[i, 11])
     # target nodes against projectile faces (the master buffers are reused)
     n_proj = 0
     psize = 1e300

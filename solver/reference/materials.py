@@ -298,6 +298,10 @@ GILDING_METAL = Material(
                          melt_temperature=1189.0),
     eos=LinearEOS(bulk_modulus=146.6e9),  # [C] LSTC deck K (§2e); MG card for brass is suspect (§2d)
     specific_heat=385.0,                 # (§2e)
+    # [D] no gilding-metal failure data (§2c): the OFHC-copper Johnson-Cook damage of §2f at
+    # triaxiality 1/3, 0.54 + 4.89 exp(-3.03/3) = 2.32 (gilding metal is 95 % copper). Without it
+    # the V-MAX jacket mouth folds until one element's time step collapses (measured: t = 59 µs)
+    erosion_plastic_strain=2.3,
 )
 
 POLYMER_TIP = Material(

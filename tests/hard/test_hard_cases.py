@@ -24,25 +24,26 @@ from hard_cases import (BY_NAME, CASES, MAX_BALANCE_ERROR, MAX_HOURGLASS_FRACTIO
 
 # (case, variant, gate) -> what was measured (small variants, preview preset, 1 thread; issue #8
 # note to the lead). Full variants carry a mark only where one was measured.
-_PEN = ("measured {:.3f} (gate 0.2): the worst depth is reached within the first few contact "
-        "steps; see issue #8 note")
+_PEN = ("measured {:.3f} (gate 0.2): projectile nodes inside live gel elements (geometric check, "
+        "solver/analysis/penetration.py); see issue #8 note")
 _HG = "measured hourglass / internal work {:.3f} (gate 0.1){}; see issue #8 note"
 KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
-    # re-measured after the gel hourglass change (shear wave speed, 0.3x coefficient), the
-    # BB-calibrated gel flow stress (0.5 MPa) and the rigid-side contact mass, 2026-12-16
-    ("7n6_1500", "small", "penetration"): _PEN.format(0.222),
+    # re-measured 2026-12-16 after the gel hourglass change (shear wave speed, 0.3x coefficient),
+    # the BB-calibrated gel flow stress (0.5 MPa), the rigid-side contact mass, and with the
+    # penetration now measured geometrically (node inside a live gel element, depth / size)
+    ("7n6_1500", "small", "penetration"): _PEN.format(0.314),
     ("7n6_1500", "small", "hourglass"): _HG.format(0.722, ", mostly in the deforming steel core and lead"),
-    ("oblique_45", "small", "penetration"): _PEN.format(0.500),
+    ("oblique_45", "small", "penetration"): _PEN.format(0.735),
     ("oblique_45", "small", "hourglass"): _HG.format(0.269, " in the gel"),
-    ("side_on_90", "small", "penetration"): _PEN.format(0.498),
-    ("spin_yaw_5", "small", "penetration"): _PEN.format(0.497),
-    ("lead_sphere_1000", "small", "penetration"): _PEN.format(0.208),
+    ("side_on_90", "small", "penetration"): _PEN.format(0.262),
+    ("spin_yaw_5", "small", "penetration"): _PEN.format(0.445),
+    ("lead_sphere_1000", "small", "penetration"): _PEN.format(0.304),
     ("lead_sphere_1000", "small", "hourglass"): _HG.format(1.45, ", in the lead (quarter model, 2 elements "
                                                                  "per radius)"),
-    ("short_block_exit", "small", "penetration"): _PEN.format(0.394),
-    ("graded_ar10", "small", "penetration"): _PEN.format(0.239),
+    ("short_block_exit", "small", "penetration"): _PEN.format(0.433),
+    ("graded_ar10", "small", "penetration"): _PEN.format(0.427),
     ("long_2ms", "small", "hourglass"): _HG.format(0.164, " in the gel"),
-    # the one full variant measured so far (10 s, before the gel changes: penetration 0.476)
+    # the one full variant measured so far (10 s, contact proxy before the gel changes: 0.476)
     ("short_block_exit", "full", "penetration"): _PEN.format(0.476),
 }
 # thread checks in the default suite: a rigid bullet in a full 3D model (spin, contact, rigid
@@ -107,9 +108,14 @@ def test_hourglass_energy_below_10_percent_of_internal(run):
 
 @_parametrize("penetration")
 def test_no_projectile_node_deeper_than_20_percent_of_the_element(run):
-    ratio = run.summary["headline"]["max_penetration_to_element_size"]
-    assert ratio == pytest.approx(run.sim.max_penetration_ratio, abs=1e-4)
-    assert ratio < MAX_PENETRATION_RATIO, f"worst penetration / element size {ratio:.3f}"
+    # geometric: projectile surface nodes inside live gel elements, depth over the element size,
+    # every history sample (solver/analysis/penetration.py); the contact's pair-depth proxy is
+    # reported beside it and is no upper bound (it misses nodes the contact did not pair)
+    h = run.summary["headline"]
+    ratio = h["max_penetration_to_element_size"]
+    assert ratio < MAX_PENETRATION_RATIO, (f"worst penetration / element size {ratio:.3f} at "
+                                           f"{h['max_penetration_at']} (contact proxy "
+                                           f"{h['max_contact_pair_depth_to_face_size']:.3f})")
 
 
 @_parametrize("time_step")
