@@ -43,23 +43,12 @@ TESTS = REPO / "tests" / "service"
 SCENE = {"projectile": "bb-4.5", "impact_velocity_m_s": 179.8, "preset": "preview",
          "block": {"length_mm": 40, "width_mm": 20, "height_mm": 20}, "end_time_ms": 0.05}
 
-# the serve command, with the tests' stand-in estimator should solver.estimate not import
-SERVE = """
-import sys
-try:
-    import solver.estimate
-except ImportError:
-    import app.estimates, service_helpers
-    app.estimates.estimate = service_helpers.fake_estimate
-from worker.cli import main
-sys.exit(main(sys.argv[1:]))
-"""
+sys.path.insert(0, str(TESTS))
+from service_helpers import SERVE, free_port, wait_for as _wait_for  # noqa: E402  (shared with the tests)
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+def wait_for(predicate, timeout: float, what: str, interval: float = 0.1):
+    return _wait_for(predicate, timeout, interval=interval, message=what)
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -67,16 +56,6 @@ def percentile(values: list[float], q: float) -> float:
     ordered = sorted(values)
     rank = max(1, math.ceil(q / 100 * len(ordered)))
     return ordered[rank - 1]
-
-
-def wait_for(predicate, timeout: float, what: str, interval: float = 0.1):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(interval)
-    raise SystemExit(f"service_load: timed out after {timeout:.0f} s waiting for {what}")
 
 
 # ---- the load generator (a second process) -------------------------------------------------------

@@ -84,10 +84,25 @@ class CaseRecorder:
         upcoming = [self.next_sample, self.next_zone] + [t for t in self.snapshot_times if t > self.last_snapshot_time]
         return max(min(upcoming), 0.0)
 
+    def _live_projectile(self) -> tuple[np.ndarray, np.ndarray]:
+        """(nodes, masses) of the projectile that live elements still hold: shed fragments (nodes
+        of eroded lead or jacket) fly on but are no longer the bullet (a fragment far ahead must
+        not count as the bullet's depth)."""
+        if self.case.rigid is not None:
+            return self.p_nodes, self.p_mass
+        m = self.case.model
+        elements = self.case.projectile_element_ids
+        live = elements[m.alive[elements] > 0]
+        if len(live) == len(elements):
+            return self.p_nodes, self.p_mass
+        if len(live) == 0:
+            return self.p_nodes, self.p_mass
+        nodes = np.unique(m.conn[live])
+        return nodes, m.mass[nodes]
+
     def _projectile_state(self):
         m = self.case.model
-        p = self.p_nodes
-        w = self.p_mass
+        p, w = self._live_projectile()
         mass = w.sum()
         com = (w[:, None] * m.x[p]).sum(axis=0) / mass
         vel = (w[:, None] * m.v[p]).sum(axis=0) / mass
@@ -148,7 +163,7 @@ class CaseRecorder:
     def _record_history(self, sim) -> None:
         m = self.case.model
         com, vel, axis, omega, kinetic = self._projectile_state()
-        z = m.x[self.p_nodes, 2]
+        z = m.x[self._live_projectile()[0], 2]
         a = sim.audit()
         eroded_mass = float(self.projectile_element_mass[m.alive[self.case.projectile_element_ids] <= 0].sum()
                             * self.factor) if self.case.rigid is None else 0.0

@@ -90,7 +90,8 @@ def n6_918() -> list[VerifyResult]:
     neck = h["neck_length_mm"] if h["neck_length_mm"] is not None else float("nan")
     exit_v = h["exit_velocity_m_s"] if h["exited"] else float("nan")
     rigid = h.get("rigid_check")
-    detail = (f"exited {h['exited']}, max yaw {h['max_yaw_deg']}°, exit velocity {exit_v} m/s (seed paper ~200), "
+    detail = (f"exited {h['exited']}, depth {h['max_depth_mm']} mm, stop: {s['timings']['stop_reason']}, "
+              f"max yaw {h['max_yaw_deg']}°, exit velocity {exit_v} m/s (seed paper ~200), "
               f"rigid check {json.dumps(rigid)}")
     results = [
         _below("7n6-eroded-metal", h["eroded_projectile_mass_fraction"], 0.01, "eroded / projectile mass",

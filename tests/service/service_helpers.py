@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -151,3 +152,22 @@ def wait_for(predicate, timeout: float, interval: float = 0.05, message: str = "
             return value
         time.sleep(interval)
     raise AssertionError(f"timed out after {timeout} s waiting for {message}")
+
+
+# `python -m worker.cli`, standing in for solver.estimate with its contract should it not import
+SERVE = """
+import sys
+try:
+    import solver.estimate
+except ImportError:
+    import app.estimates, service_helpers
+    app.estimates.estimate = service_helpers.fake_estimate
+from worker.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]

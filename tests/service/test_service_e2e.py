@@ -6,33 +6,13 @@ import http.client
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 
 import httpx
 import pytest
 
-from service_helpers import REPO, TINY_SCENE, WorkerProcs, wait_for, worker_env, make_settings
-
-
-# `python -m worker.cli`, standing in for solver.estimate with its contract until the lead's cost model exists
-SERVE = """
-import sys
-try:
-    import solver.estimate
-except ImportError:
-    import app.estimates, service_helpers
-    app.estimates.estimate = service_helpers.fake_estimate
-from worker.cli import main
-sys.exit(main(sys.argv[1:]))
-"""
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from service_helpers import REPO, SERVE, TINY_SCENE, WorkerProcs, free_port, make_settings, wait_for, worker_env
 
 
 class Server:
