@@ -33,8 +33,9 @@ DEFAULT_COST = {"ns_per_element_cycle_1_thread": 260.0, "ns_per_element_cycle_2_
                 "source": "woundsim bench kernel, 100k elements, and preview BB runs, 2026-12-12"}
 PONCELET_CD, PONCELET_R = 0.4, 1.95e6     # [D] fitted to the FBI BB standard (see the docstring)
 # a bullet (not a sphere) yaws after its neck (7N6: 8-11 cm, Korać 2001) and then presents its
-# side: from NECK_DEPTH on, the drag area is d·L/2 (the mean over a tumble), which keeps the end
-# time past the exit of a tumbling bullet (the run itself stops at exit or rest)
+# side: from NECK_DEPTH on, the drag area is d·L (side-on: an upper bound), which keeps the end
+# time past the exit of a tumbling bullet (the run itself stops at exit or rest; with d·L/2 the
+# 7N6 standard run of 2026-12-16 was cut at 0.86 ms just as it reached the back face)
 NECK_DEPTH = 0.10
 GEL_DENSITY, GEL_C0, GEL_S = 1030.0, 1520.0, 2.0
 STEEL_WAVE_SPEED = 5900.0                 # dilatational wave speed of steel, sqrt((K + 4G/3)/rho)
@@ -73,7 +74,7 @@ def poncelet_path(scene: Scene) -> tuple[float, float, float]:
     dt = 1e-7
     side_area = info.diameter * info.length
     while v > 1.0 and x < length + info.length and t < 10e-3:
-        drag_area = 0.5 * side_area if info.kind != "sphere" and x > NECK_DEPTH else area
+        drag_area = side_area if info.kind != "sphere" and x > NECK_DEPTH else area
         a = (0.5 * GEL_DENSITY * PONCELET_CD * drag_area * v * v + area * PONCELET_R) / m
         v -= a * dt
         x += v * dt
