@@ -93,16 +93,14 @@ class CaseRecorder:
         m = self.case.model
         elements = self.case.projectile_element_ids
         live = elements[m.alive[elements] > 0]
-        if len(live) == len(elements):
-            return self.p_nodes, self.p_mass
-        if len(live) == 0:
+        if len(live) in (0, len(elements)):       # intact, or nothing left: all nodes
             return self.p_nodes, self.p_mass
         nodes = np.unique(m.conn[live])
         return nodes, m.mass[nodes]
 
-    def _projectile_state(self):
+    def _projectile_state(self, live=None):
         m = self.case.model
-        p, w = self._live_projectile()
+        p, w = live if live is not None else self._live_projectile()
         mass = w.sum()
         com = (w[:, None] * m.x[p]).sum(axis=0) / mass
         vel = (w[:, None] * m.v[p]).sum(axis=0) / mass
@@ -162,8 +160,9 @@ class CaseRecorder:
 
     def _record_history(self, sim) -> None:
         m = self.case.model
-        com, vel, axis, omega, kinetic = self._projectile_state()
-        z = m.x[self._live_projectile()[0], 2]
+        live = self._live_projectile()
+        com, vel, axis, omega, kinetic = self._projectile_state(live)
+        z = m.x[live[0], 2]
         a = sim.audit()
         eroded_mass = float(self.projectile_element_mass[m.alive[self.case.projectile_element_ids] <= 0].sum()
                             * self.factor) if self.case.rigid is None else 0.0
@@ -385,8 +384,8 @@ def rigid_assumption_check(info, time, velocity, yaw_deg, smoothing_s: float = 5
     side-on silhouette), against the yield of the softest material the gel touches. dv/dt is
     taken over `smoothing_s` (the penalty contact rings at the mesh scale). A ratio near or
     above 1 means the run should be repeated with effects.rigid_projectile = false."""
-    from solver.effects import _softest_yield
-    yield_stress, material = _softest_yield(info.exposed_materials or info.materials)
+    from solver.effects import softest_yield
+    yield_stress, material = softest_yield(info.exposed_materials or info.materials)
     t = np.asarray(time)
     if len(t) < 3 or not math.isfinite(yield_stress):
         return {"peak_mean_pressure_MPa": None, "yield_MPa": None, "material": material, "ratio": None,

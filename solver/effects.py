@@ -45,7 +45,7 @@ class Effects:
         return [asdict(d) for d in self.decisions]
 
 
-def _softest_yield(material_names) -> tuple[float, str]:
+def softest_yield(material_names) -> tuple[float, str]:
     best = (math.inf, "")
     for name in material_names:
         st = MATERIALS[name].strength
@@ -98,7 +98,7 @@ def plan_effects(scene: Scene) -> Effects:
     # rigid or deformable projectile
     nose_pressure = info.nose_factor * GEL_DENSITY * v * v
     exposed = info.exposed_materials or info.materials
-    softest, softest_name = _softest_yield(exposed)
+    softest, softest_name = softest_yield(exposed)
     if nose_pressure < RIGID_PRESSURE_FRACTION * softest:
         rigid = decide("rigid_projectile", True,
                        f"mean nose pressure ~{nose_pressure / 1e6:.0f} MPa (N ρv², N = {info.nose_factor:g}) stays "

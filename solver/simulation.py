@@ -244,13 +244,3 @@ class Simulation:
     def max_penetration_ratio(self) -> float:
         """Worst depth of a projectile node inside live gelatin, over the face size, so far."""
         return float(self.work_totals[MAX_PENETRATION])
-
-    @property
-    def max_acting_penetration_ratio(self) -> float:
-        """The same for the depth the contact force acts on: the penetration less what the node
-        already had behind a face when its contact began (solver/contact/penalty.py apply_pairs),
-        i.e. the penetration the contact itself let happen, so far."""
-        if self.contact is None:
-            return 0.0
-        from solver.contact.penalty import H_MAX_ACTING
-        return float(self._contact_args[0][-2][-1, H_MAX_ACTING])

@@ -256,10 +256,8 @@ N_PAIR_COLUMNS = 15   # slave, face, w0..w3, depth, nx, ny, nz, m_eff, size, mas
 #   state[-1, H_COUNTER]   contact-step counter;  state[-1, H_RELEASE] release speed [m/s];
 #   state[-1, H_MEMORY]    steps a lost contact is remembered;  state[-1, H_ALLOWANCE] factor on
 #                          the one-step approach distance accepted as new penetration
-#   state[-1, H_MAX_ACTING] the largest acting depth / face size so far (the penetration the
-#                          contact itself let happen; the search's depth/size also counts offsets)
 S_STIFFNESS, S_OFFSET, S_DEPTH, S_K, S_STAMP = 0, 1, 2, 3, 4
-H_COUNTER, H_RELEASE, H_MEMORY, H_ALLOWANCE, H_MAX_ACTING = 0, 1, 2, 3, 4
+H_COUNTER, H_RELEASE, H_MEMORY, H_ALLOWANCE = 0, 1, 2, 3
 N_STATE_COLUMNS = 5
 NEVER = -1e30
 

@@ -4,7 +4,7 @@ import numba
 import numpy as np
 
 from solver.contact.grid import cell_range
-from solver.contact.penalty import H_MAX_ACTING, _face_geometry, apply_pairs, collect_pairs, face_is_active
+from solver.contact.penalty import _face_geometry, apply_pairs, collect_pairs, face_is_active
 
 # stats slots
 STAT_PENALTY_ENERGY, STAT_MAX_PENETRATION, STAT_PAIRS, STAT_TOO_MANY = 0, 1, 2, 3
@@ -150,9 +150,6 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
         total = n_pairs
     n_touched = apply_pairs(v, mass, face_nodes, pairs, total, rigid_flag, alpha, friction, dt, state,
                             f_ext, touched, 0, touched_flag, stats)
-    # the same for the depth the force acts on (the depth less the offset the history keeps)
-    for i in range(n_pairs):
-        state[-1, H_MAX_ACTING] = max(state[-1, H_MAX_ACTING], (pairs[i, 6] - pairs[i, 13]) / pairs[i, 11])
     for i in range(n_touched):
         n = touched[i]
         v_old[i, 0] = v[n, 0]; v_old[i, 1] = v[n, 1]; v_old[i, 2] = v[n, 2]
