@@ -41,6 +41,9 @@ jobs = Table(
     Column("error", Text),                                              # message for the user
     Column("result_dir", Text),                                         # relative to the results folder
     Column("seq", Integer, nullable=False, server_default=text("0")),  # bumped on every visible change
+    # submission order: 1 + the largest so far, set in the insert; the database clock ticks in
+    # milliseconds on SQLite, so two quick submissions can share `created` and FIFO needs this
+    Column("submit_order", Integer, nullable=False, server_default=text("0")),
     Column("created", Double, nullable=False),
     Column("started", Double),
     Column("finished", Double),

@@ -94,7 +94,8 @@ def submit(engine: Engine, *, process_id: str, owner: str, inputs: dict, estimat
                   estimate=estimate, idempotency_key=idempotency_key, request_hash=request_hash,
                   priority=priority, attempts=0, max_attempts=max_attempts, run_after=now,
                   cancel_requested=False, progress=0, message="queued", seq=1,
-                  created=now, updated=now)
+                  created=now, updated=now,
+                  submit_order=select(func.coalesce(func.max(jobs.c.submit_order), 0) + 1).scalar_subquery())
     try:
         with engine.begin() as c:
             row = c.execute(insert(jobs).values(**values).returning(*jobs.c)).one()
@@ -147,7 +148,7 @@ def list_jobs(engine: Engine, owner: str | None, statuses: Iterable[str] = (), p
         cond.append(jobs.c.process_id == process_id)
     with readonly(engine) as c:
         total = c.execute(select(func.count()).select_from(jobs).where(*cond)).scalar_one()
-        rows = c.execute(select(jobs).where(*cond).order_by(jobs.c.created.desc(), jobs.c.id)
+        rows = c.execute(select(jobs).where(*cond).order_by(jobs.c.created.desc(), jobs.c.submit_order.desc(), jobs.c.id)
                          .limit(limit).offset(offset)).all()
     return [_job_dict(r) for r in rows], total
 
@@ -179,7 +180,7 @@ def queue_position(engine: Engine, job: dict) -> int:
         return c.execute(select(func.count()).select_from(jobs).where(
             jobs.c.status == "accepted",
             or_(jobs.c.priority > job["priority"],
-                and_(jobs.c.priority == job["priority"], jobs.c.created < job["created"])))).scalar_one()
+                and_(jobs.c.priority == job["priority"], jobs.c.submit_order < job["submit_order"])))).scalar_one()
 
 
 # ---- worker side ------------------------------------------------------------------------------
@@ -214,7 +215,7 @@ def claim(engine: Engine, worker: str, lease_s: float) -> Claim | None:
              jobs.c.attempts < jobs.c.max_attempts, jobs.c.cancel_requested == false()),
     )
     next_id = (select(jobs.c.id).where(claimable)
-               .order_by(jobs.c.priority.desc(), jobs.c.created, jobs.c.id)
+               .order_by(jobs.c.priority.desc(), jobs.c.submit_order, jobs.c.created, jobs.c.id)
                .limit(1).with_for_update(skip_locked=True).scalar_subquery())
     stmt = (update(jobs).where(jobs.c.id == next_id, claimable)
             .values(status="running", lease_token=token, lease_expires=now + lease_s, worker=worker,
