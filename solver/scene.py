@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from solver.presets import PRESET_NAMES
 from solver.reference.materials import GELATIN_PRESETS, LIBRARY as MATERIALS
-from solver.reference.projectiles import CATALOGUE, ProjectileInfo, steel_sphere_info
+from solver.reference.projectiles import CATALOGUE, ProjectileInfo, sphere_info
 
 SCHEMA_VERSION = 1
 MAX_IMPACT_VELOCITY_M_S = 2000.0     # beyond this the gelatin model and EOS are not validated
@@ -193,7 +193,7 @@ class Scene(_Strict):
         if isinstance(p, LibraryProjectile):
             return CATALOGUE[p.id]
         if isinstance(p, SphereProjectile):
-            return steel_sphere_info(p.diameter_mm * 1e-3, MATERIALS[p.material].density)
+            return sphere_info(p.diameter_mm * 1e-3, p.material, MATERIALS[p.material].density)
         if isinstance(p, RevolvedProjectile):
             import math
             r = max(max(s.radius_start_mm, s.radius_end_mm) for s in p.regions) * 1e-3

@@ -3,12 +3,12 @@ materials, catalogue info and full-body mass properties."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from solver.mesh import HexMesh, cut_to_symmetry, read_hex_mesh
-from solver.reference.projectiles import CATALOGUE, ProjectileInfo, steel_sphere_info
+from solver.reference.projectiles import CATALOGUE, ProjectileInfo, sphere_info
 from solver.scene import LibraryProjectile, MeshFileProjectile, RevolvedProjectile, SphereProjectile
 
 from .library import library_body, part_densities, steel_sphere
@@ -106,7 +106,7 @@ def _revolved_info(body: RevolvedBody, design: DesignMassProperties) -> Projecti
 
 def _sphere_info(body: SphereBody) -> ProjectileInfo:
     density = part_densities(body.part_materials)[body.part]
-    return replace(steel_sphere_info(2.0 * body.radius, density), materials=(body.material,))
+    return sphere_info(2.0 * body.radius, body.material, density)
 
 
 # ------------------------------------------------------------------------------ mesh files

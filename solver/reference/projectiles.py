@@ -81,19 +81,21 @@ BULLET_VMAX = ProjectileInfo(
 )
 
 
-def steel_sphere_info(diameter: float, density: float = 7850.0) -> ProjectileInfo:
-    """A steel sphere of any diameter; mass = ρ·π·d³/6 [D]."""
+def sphere_info(diameter: float, material: str = "steel-bb", density: float = 7850.0) -> ProjectileInfo:
+    """A solid sphere of any diameter and library material; mass = ρ·π·d³/6 [D]. The material
+    matters beyond the mass: the effects planner judges rigid vs deformable on its yield."""
+    label = "steel" if material.startswith("steel") else material
     return ProjectileInfo(
-        id="steel-sphere", name=f"steel sphere Ø{diameter * 1e3:g} mm", kind="sphere",
+        id=f"{label}-sphere", name=f"{label} sphere Ø{diameter * 1e3:g} mm", kind="sphere",
         diameter=diameter, length=diameter, mass=density * math.pi * diameter ** 3 / 6.0,
-        twist=None, axisymmetric=True, materials=("steel-bb",),
-        description="Solid carbon-steel sphere (gelatin calibration BB when 4.5 mm).",
-        sources={"mass": "[D] ρ 7850 kg/m³ × sphere volume (physics_reference §1d)"},
+        twist=None, axisymmetric=True, materials=(material,),
+        description=f"Solid {label} sphere" + (" (gelatin calibration BB when 4.5 mm)." if label == "steel" else "."),
+        sources={"mass": f"[D] ρ {density:g} kg/m³ × sphere volume (physics_reference §1d)"},
         nose_factor=0.5,               # [D] hemispherical nose (Forrestal 1994)
     )
 
 
-BB_4_5 = ProjectileInfo(**{**steel_sphere_info(4.5e-3).__dict__, "id": "bb-4.5",
+BB_4_5 = ProjectileInfo(**{**sphere_info(4.5e-3).__dict__, "id": "bb-4.5",
                            "name": "4.5 mm steel BB (FBI gelatin calibration)",
                            "sources": {"standard": "FBI protocol, Hornady LE catalogue (§1d)",
                                        "mass": "[D] 0.375 g = 7850 kg/m³ × π(4.5 mm)³/6"}})

@@ -41,6 +41,16 @@ def test_expanding_bullet_and_lead_sphere_deform():
     assert steel.rigid_projectile is True
 
 
+def test_a_sphere_is_judged_on_its_own_material():
+    # at 180 m/s the nose pressure 0.5 · 1030 · 180² = 17 MPa is far below a steel yield but 70 %
+    # of the lead's 24 MPa: a lead sphere deforms where a steel one stays rigid
+    lead, why = _plan(projectile={"type": "sphere", "diameter_mm": 10, "material": "lead"}, impact_velocity_m_s=180)
+    assert lead.rigid_projectile is False and "lead" in why["rigid_projectile"].reason
+    steel, why = _plan(projectile={"type": "sphere", "diameter_mm": 10, "material": "steel-bb"},
+                       impact_velocity_m_s=180)
+    assert steel.rigid_projectile is True and "steel-bb" in why["rigid_projectile"].reason
+
+
 @pytest.mark.parametrize("scene, extent", [
     ({"yaw_deg": 0, "spin": False}, "quarter"),
     ({"yaw_deg": 3, "spin": False}, "half"),                         # yaw in the x-z plane
