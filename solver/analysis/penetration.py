@@ -6,17 +6,13 @@ the plane of a possibly warped face and also counts pairs it decided not to push
 behind a face that just switched on). This module answers the question itself: for every live
 projectile surface node, is it inside a live gel element (the hex split into five tetrahedra),
 and if so how far is it from that element's nearest face plane, over the element's size
-(cube root of its volume)? Live means intact: an element whose strain reached the erosion
-limit has failed and is being removed (its stress ramps to zero over ~10 cycles,
-solver/erosion.py); the contact treats it as eroded from that cycle too. Candidates are the live gel elements whose current bounding box
+(cube root of its volume)? Candidates are the live gel elements whose current bounding box
 meets the projectile's, found in one pass over the elements (numba; cheap next to a cycle).
 """
 from __future__ import annotations
 
 import numba
 import numpy as np
-
-from solver.erosion import ALIVE
 
 # the hex as five tetrahedra (corner ids in solver/mesh/hexmesh.py order)
 _TETS = np.array([[0, 1, 3, 4], [1, 2, 3, 6], [1, 3, 4, 6], [1, 4, 5, 6], [3, 4, 6, 7]], dtype=np.int64)
@@ -76,8 +72,8 @@ def deepest_inside(x, conn, vol, alive, gel_elements, probe_nodes, out_where):
     p = np.empty(3)
     for q in range(gel_elements.shape[0]):
         e = gel_elements[q]
-        if alive[e] < ALIVE:
-            continue                      # eroded or failing
+        if alive[e] <= 0.0:
+            continue
         elo0 = 1e300; elo1 = 1e300; elo2 = 1e300; ehi0 = -1e300; ehi1 = -1e300; ehi2 = -1e300
         for a in range(8):
             n = conn[e, a]

@@ -25,40 +25,23 @@ import numba
 import numpy as np
 
 from solver.contact.grid import cell_range
-from solver.erosion import ALIVE
 
 RIGID_OWNER = -2
 
 
 @numba.njit(inline="always", cache=True)
 def face_is_active(f, face_owner, face_other, alive):
-    """1 for a surface face of a live element, -1 where it is the other element's surface
-    (reverse the normal), 0 for an inner face.
-
-    A face is a surface where exactly one of its elements is alive (TYPE25 erosion logic), and
-    also where one is intact and the other failing: an element whose strain reached the
-    erosion limit keeps ~10 cycles of ramped-down stress (solver/erosion.py), during which it
-    offers almost no resistance and its nodes are swept around the projectile. With only its
-    front face on, the face behind it -- the next gel the projectile meets -- stayed off, and
-    projectile nodes passed into that element unseen (issue #8 penetration check: 0.27 element
-    sizes on the side-on 7N6). Dropping the failing element's own faces at once instead let
-    deformable-bullet nodes meet the faces behind them deep (the 7N6 at 1500 m/s gained 170 %
-    energy in 10 µs), so both stay on for the ramp."""
     o = face_owner[f]
     if o == RIGID_OWNER:
         return 1
-    ao = alive[o]
+    a1 = alive[o] > 0.0
     if face_other[f] < 0:
-        return 1 if ao > 0.0 else 0
-    ap = alive[face_other[f]]
-    if ao > 0.0 and ap <= 0.0:
+        return 1 if a1 else 0
+    a2 = alive[face_other[f]] > 0.0
+    if a1 and not a2:
         return 1
-    if ap > 0.0 and ao <= 0.0:
+    if a2 and not a1:
         return -1       # active, but outward for the other element: reverse the normal
-    if ao >= ALIVE and 0.0 < ap < ALIVE:
-        return 1
-    if ap >= ALIVE and 0.0 < ao < ALIVE:
-        return -1
     return 0
 
 

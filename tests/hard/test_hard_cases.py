@@ -28,22 +28,21 @@ _PEN = ("measured {:.3f} (gate 0.2): projectile nodes inside live gel elements (
         "solver/analysis/penetration.py); see issue #8 note")
 _HG = "measured hourglass / internal work {:.3f} (gate 0.1){}; see issue #8 note"
 KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
-    # re-measured 2026-12-16 (session 3) after the erosion-ramp face rule (a face between an
-    # intact and a failing gel element is a contact surface, solver/contact/penalty.py), on top
-    # of the gel hourglass change, the BB-calibrated gel flow stress (0.5 MPa), the rigid-side
-    # contact mass, and the geometric penetration measure (node inside an intact gel element)
-    ("7n6_1500", "small", "penetration"): _PEN.format(0.312),
-    ("7n6_1500", "small", "hourglass"): _HG.format(0.717, ", mostly in the deforming steel core and lead"),
-    ("oblique_45", "small", "penetration"): _PEN.format(0.627),
-    ("oblique_45", "small", "hourglass"): _HG.format(0.445, " in the gel"),
-    ("side_on_90", "small", "penetration"): _PEN.format(0.257),
-    ("spin_yaw_5", "small", "penetration"): _PEN.format(0.325),
+    # re-measured 2026-12-16 after the gel hourglass change (shear wave speed, 0.3x coefficient),
+    # the BB-calibrated gel flow stress (0.5 MPa), the rigid-side contact mass, and with the
+    # penetration now measured geometrically (node inside a live gel element, depth / size)
+    ("7n6_1500", "small", "penetration"): _PEN.format(0.314),
+    ("7n6_1500", "small", "hourglass"): _HG.format(0.722, ", mostly in the deforming steel core and lead"),
+    ("oblique_45", "small", "penetration"): _PEN.format(0.735),
+    ("oblique_45", "small", "hourglass"): _HG.format(0.269, " in the gel"),
+    ("side_on_90", "small", "penetration"): _PEN.format(0.262),
+    ("spin_yaw_5", "small", "penetration"): _PEN.format(0.445),
     ("lead_sphere_1000", "small", "penetration"): _PEN.format(0.304),
-    ("lead_sphere_1000", "small", "hourglass"): _HG.format(1.49, ", in the lead (quarter model, 2 elements "
+    ("lead_sphere_1000", "small", "hourglass"): _HG.format(1.45, ", in the lead (quarter model, 2 elements "
                                                                  "per radius)"),
-    ("short_block_exit", "small", "penetration"): _PEN.format(0.341),
-    ("graded_ar10", "small", "penetration"): _PEN.format(0.361),
-    ("long_2ms", "small", "hourglass"): _HG.format(0.162, " in the gel"),
+    ("short_block_exit", "small", "penetration"): _PEN.format(0.433),
+    ("graded_ar10", "small", "penetration"): _PEN.format(0.427),
+    ("long_2ms", "small", "hourglass"): _HG.format(0.164, " in the gel"),
     # the one full variant measured so far (10 s, contact proxy before the gel changes: 0.476)
     ("short_block_exit", "full", "penetration"): _PEN.format(0.476),
 }

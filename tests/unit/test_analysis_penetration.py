@@ -33,8 +33,6 @@ def test_dead_elements_hold_nothing_and_a_distorted_hex_still_works():
     probe = np.array([8])
     where = np.full(2, -1, dtype=np.int64)
     assert deepest_inside(x, mesh.elements, vol, np.zeros(1), np.array([0]), probe, where) == 0.0
-    # a failed element in its stress ramp-down (alive factor below 1) is eroded material too
-    assert deepest_inside(x, mesh.elements, vol, np.full(1, 0.8), np.array([0]), probe, where) == 0.0
     x[mesh.elements[0, 4:], 2] += 0.3 * h           # stretch the top face up: still inside, 0.25 h from the bottom
     volume = np.array([1.3 * h ** 3])
     got = deepest_inside(x, mesh.elements, volume, np.ones(1), np.array([0]), probe, where)
