@@ -45,6 +45,14 @@ def test_claim_takes_oldest_first_and_nothing_when_empty(engine):
     assert q.claim(engine, "w", 30) is None
 
 
+def test_claims_follow_submission_order_within_one_clock_tick(engine):
+    # SQLite's clock ticks in milliseconds: quick submissions share `created`, FIFO must hold anyway
+    ids = [submit(engine)["id"] for _ in range(20)]
+    assert [q.claim(engine, "w", 30).job_id for _ in ids] == ids
+    listed, _ = q.list_jobs(engine, None, limit=100)
+    assert [j["id"] for j in listed] == ids[::-1]          # newest first
+
+
 def test_lease_fencing_and_expiry(engine):
     job = submit(engine)
     a = q.claim(engine, "A", LEASE)
