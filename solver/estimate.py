@@ -63,24 +63,40 @@ def cost_model() -> dict:
         return dict(DEFAULT_COST)
 
 
-def poncelet_path(scene: Scene) -> tuple[float, float, float]:
-    """(time to stop or exit [s], depth reached [m], exit speed [m/s] or 0)."""
+PONCELET_DT = 1e-7      # [s] integration step of the Poncelet path
+
+
+def _poncelet(scene: Scene) -> tuple[list[float], float, float]:
+    """(speed at every PONCELET_DT [m/s], depth reached [m], exit speed [m/s] or 0)."""
     info = scene.projectile_info()
     area = math.pi * info.diameter ** 2 / 4.0
     m = info.mass
     v = scene.impact_velocity_m_s
     length = scene.block.length_mm * 1e-3
     x = t = 0.0
-    dt = 1e-7
     side_area = info.diameter * info.length
+    speeds = [v]
     while v > 1.0 and x < length + info.length and t < 10e-3:
         drag_area = side_area if info.kind != "sphere" and x > NECK_DEPTH else area
         a = (0.5 * GEL_DENSITY * PONCELET_CD * drag_area * v * v + area * PONCELET_R) / m
-        v -= a * dt
-        x += v * dt
-        t += dt
+        v -= a * PONCELET_DT
+        x += v * PONCELET_DT
+        t += PONCELET_DT
+        speeds.append(v)
     exit_speed = max(v, 0.0) if x >= length else 0.0
-    return t, x, exit_speed
+    return speeds, x, exit_speed
+
+
+def poncelet_path(scene: Scene) -> tuple[float, float, float]:
+    """(time to stop or exit [s], depth reached [m], exit speed [m/s] or 0)."""
+    speeds, depth, exit_speed = _poncelet(scene)
+    return (len(speeds) - 1) * PONCELET_DT, depth, exit_speed
+
+
+def poncelet_speeds(scene: Scene) -> list[float]:
+    """Projectile speed along the Poncelet path, one value per PONCELET_DT [m/s]; while it flies
+    on after leaving the block the contact no longer limits the step, hence the path ends there."""
+    return _poncelet(scene)[0]
 
 
 def end_time(scene: Scene) -> float:
@@ -93,19 +109,56 @@ def end_time(scene: Scene) -> float:
     return min(10e-3, 1.3 * t + extra)
 
 
-def stable_time_step(scene: Scene, preset_name: str, rigid: bool) -> float:
+# Contact limit: the projectile moves at most this fraction of the gel faces near it per step
+# (solver.builder.ContactSet.step_fraction; repeated here so the API need not import numba).
+CONTACT_STEP_FRACTION = 0.2
+
+
+def channel_thinning(scene: Scene) -> float:
+    """Size of the gel cells that set the time step, over their undeformed size.
+
+    Before a cell lining the wound channel erodes at the gel's failure strain eps_f it has been
+    stretched around the projectile like a cavity wall (equibiaxially: eps_eq = 2 ln(stretch)),
+    which thins it to exp(-eps_f) of its size; L = volume / largest face follows the thickness.
+    Measured on the BB standard run (0.6 mm cells, 2026-12-16): the cells setting dt in the first
+    60 us were 1.9 x 1.9 x 1.06 mm and dt 128-144 ns, against 355 ns for the undeformed cells;
+    exp(-0.9) x 355 ns = 144 ns."""
+    from solver.reference.materials import GELATIN_PRESETS
+    eps_f = GELATIN_PRESETS[scene.gelatin].erosion_plastic_strain
+    return math.exp(-eps_f) if eps_f is not None else 1.0
+
+
+def stable_time_step(scene: Scene, preset_name: str, rigid: bool, finest: float, speed: float | None = None) -> float:
+    """Time step [s] while the projectile moves at `speed` (default: the impact velocity);
+    finest: the smallest gel cell of the mesh [m] (estimate_elements)."""
     preset = PRESETS[preset_name]
     info = scene.projectile_info()
-    fine = info.diameter / preset.elements_per_diameter
-    v = scene.impact_velocity_m_s
+    v = scene.impact_velocity_m_s if speed is None else speed
+    cell = finest * channel_thinning(scene)
     shock_speed = GEL_C0 + GEL_S * 0.5 * v               # compressed gel near the nose
-    dt_gel = preset.time_step_safety * fine / (shock_speed + 0.2 * GEL_C0)
-    dt_contact = 0.2 * fine / v
-    dt = min(dt_gel, dt_contact)
+    dt = preset.time_step_safety * cell / shock_speed
+    if v > 0.0:
+        dt = min(dt, CONTACT_STEP_FRACTION * cell / v)
     if not rigid:
         size = info.diameter / (2.0 * preset.projectile_elements_per_radius) * 0.3   # thin jacket and nose
         dt = min(dt, preset.time_step_safety * size / STEEL_WAVE_SPEED)
     return dt
+
+
+def predicted_steps(scene: Scene, preset_name: str, rigid: bool, finest: float, t_end: float) -> int:
+    """Steps to t_end: the time step follows the projectile's speed along the Poncelet path
+    (contact-limited while fast, gel-limited as it slows), and stays at its at-rest value once
+    the projectile has stopped or left the block."""
+    speeds = poncelet_speeds(scene)
+    sample = PONCELET_DT * max(1, len(speeds) // 2000)
+    steps = 0.0
+    t = 0.0
+    while t < t_end:
+        i = int(t / PONCELET_DT)
+        v = speeds[i] if i < len(speeds) else 0.0
+        steps += sample / stable_time_step(scene, preset_name, rigid, finest, v)
+        t += sample
+    return int(math.ceil(steps))
 
 
 def estimate_scene(scene: Scene, threads: int = 1) -> dict:
@@ -121,8 +174,8 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
         elements, nodes, finest = estimate_elements(scene, name, effects.model_extent)
         n_radius = preset.projectile_elements_per_radius
         projectile = int(fraction * 12 * n_radius ** 2 * max(1.0, info.length / info.diameter) * 2 * n_radius)
-        dt = stable_time_step(scene, name, effects.rigid_projectile)
-        steps = int(math.ceil(t_end / dt))
+        dt = stable_time_step(scene, name, effects.rigid_projectile, finest)
+        steps = predicted_steps(scene, name, effects.rigid_projectile, finest, t_end)
         deformable = 0 if effects.rigid_projectile else projectile
         wall = cost["fixed_s"] + steps * ((elements + deformable) * ns * 1e-9 + cost["contact_ns_per_step"] * 1e-9)
         presets[name] = {"elements": int(elements + projectile), "gel_elements": int(elements),

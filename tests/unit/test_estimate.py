@@ -1,0 +1,42 @@
+"""The cost model's step count (solver/estimate.py) against the steps of recorded runs: the
+time step is set by the gel cells lining the channel, thinned to exp(-eps_f) before they erode,
+and by the contact limit while the projectile is fast."""
+import pytest
+import yaml
+
+from solver.estimate import channel_thinning, estimate_elements, predicted_steps, stable_time_step
+from solver.scene import parse_scene
+
+# (scene file, preset, model extent, end time [s], steps of the recorded run): runs of
+# 2026-12-16 on the project machine (README "What accuracy costs"). The 7N6 row is its nose-first
+# phase (a run cut at 0.86 ms); once it tumbles its side crushes the cells further and the model
+# under-predicts (to 1.515 ms: 5857 predicted, 10 004 run), as it does the 7N6 at standard and the
+# deforming V-MAX -- see the README, not asserted here
+RECORDED = [
+    ("examples/bb_calibration.yaml", "preview", "quarter", 1.626e-3, 4372),
+    ("examples/bb_calibration.yaml", "standard", "quarter", 1.626e-3, 11447),
+    ("examples/7n6_918.yaml", "preview", "half", 0.86e-3, 3814),
+]
+
+
+def _scene(path):
+    with open(path) as f:
+        return parse_scene(yaml.safe_load(f))
+
+
+@pytest.mark.parametrize("path, preset, extent, t_end, steps", RECORDED)
+def test_predicted_steps_match_recorded_runs_within_10_percent(path, preset, extent, t_end, steps):
+    scene = _scene(path)
+    _, _, finest = estimate_elements(scene, preset, extent)
+    predicted = predicted_steps(scene, preset, True, finest, t_end)
+    assert predicted == pytest.approx(steps, rel=0.10)
+
+
+def test_time_step_follows_speed_and_cell_size():
+    scene = _scene("examples/7n6_918.yaml")
+    _, _, finest = estimate_elements(scene, "standard", "half")
+    fast, slow = (stable_time_step(scene, "standard", True, finest, v) for v in (918.0, 100.0))
+    assert fast < slow                                     # contact-limited while fast
+    assert stable_time_step(scene, "standard", True, finest / 2, 100.0) == pytest.approx(slow / 2)
+    assert stable_time_step(scene, "standard", False, finest) < fast      # thin jacket cells
+    assert channel_thinning(scene) == pytest.approx(0.4066, abs=1e-4)     # exp(-0.9)
