@@ -150,14 +150,13 @@ def predicted_steps(scene: Scene, preset_name: str, rigid: bool, finest: float, 
     (contact-limited while fast, gel-limited as it slows), and stays at its at-rest value once
     the projectile has stopped or left the block."""
     speeds = poncelet_speeds(scene)
-    sample = PONCELET_DT * max(1, len(speeds) // 2000)
+    n_samples = 2000
+    sample = t_end / n_samples
     steps = 0.0
-    t = 0.0
-    while t < t_end:
-        i = int(t / PONCELET_DT)
+    for k in range(n_samples):
+        i = int((k + 0.5) * sample / PONCELET_DT)
         v = speeds[i] if i < len(speeds) else 0.0
         steps += sample / stable_time_step(scene, preset_name, rigid, finest, v)
-        t += sample
     return int(math.ceil(steps))
 
 

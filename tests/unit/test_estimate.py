@@ -10,7 +10,7 @@ from solver.scene import parse_scene
 # (scene file, preset, model extent, end time [s], steps of the recorded run): runs of
 # 2026-12-16 on the project machine (README "What accuracy costs"). The 7N6 row is its nose-first
 # phase (a run cut at 0.86 ms); once it tumbles its side crushes the cells further and the model
-# under-predicts (to 1.515 ms: 5857 predicted, 10 004 run), as it does the 7N6 at standard and the
+# under-predicts (to 1.515 ms: 5855 predicted, 10 004 run), as it does the 7N6 at standard and the
 # deforming V-MAX -- see the README, not asserted here
 RECORDED = [
     ("examples/bb_calibration.yaml", "preview", "quarter", 1.626e-3, 4372),
