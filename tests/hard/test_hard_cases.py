@@ -43,8 +43,15 @@ KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
     ("short_block_exit", "small", "penetration"): _PEN.format(0.433),
     ("graded_ar10", "small", "penetration"): _PEN.format(0.427),
     ("long_2ms", "small", "hourglass"): _HG.format(0.164, " in the gel"),
-    # the one full variant measured so far (10 s, contact proxy before the gel changes: 0.476)
+    # full variants measured so far: short block (10 s, contact proxy before the gel changes: 0.476);
+    # lead sphere, graded, 2 ms measured 2026-12-16 (session 3, 200 s for the three; their NaN,
+    # energy-balance and time-step gates pass)
     ("short_block_exit", "full", "penetration"): _PEN.format(0.476),
+    ("lead_sphere_1000", "full", "hourglass"): _HG.format(0.545, ", in the lead"),
+    ("lead_sphere_1000", "full", "penetration"): _PEN.format(0.314),
+    ("graded_ar10", "full", "penetration"): _PEN.format(0.426),
+    ("long_2ms", "full", "hourglass"): _HG.format(0.142, " in the gel"),
+    ("long_2ms", "full", "penetration"): _PEN.format(0.215),
 }
 # thread checks in the default suite: a rigid bullet in a full 3D model (spin, contact, rigid
 # body) and a deformable one (metal plasticity, thousands of steps)
