@@ -66,7 +66,7 @@ def cost_model() -> dict:
 PONCELET_DT = 1e-7      # [s] integration step of the Poncelet path
 
 
-def _poncelet(scene: Scene) -> tuple[list[float], float, float]:
+def poncelet_history(scene: Scene) -> tuple[list[float], float, float]:
     """(speed at every PONCELET_DT [m/s], depth reached [m], exit speed [m/s] or 0)."""
     info = scene.projectile_info()
     area = math.pi * info.diameter ** 2 / 4.0
@@ -89,22 +89,16 @@ def _poncelet(scene: Scene) -> tuple[list[float], float, float]:
 
 def poncelet_path(scene: Scene) -> tuple[float, float, float]:
     """(time to stop or exit [s], depth reached [m], exit speed [m/s] or 0)."""
-    speeds, depth, exit_speed = _poncelet(scene)
+    speeds, depth, exit_speed = poncelet_history(scene)
     return (len(speeds) - 1) * PONCELET_DT, depth, exit_speed
 
 
-def poncelet_speeds(scene: Scene) -> list[float]:
-    """Projectile speed along the Poncelet path, one value per PONCELET_DT [m/s]; while it flies
-    on after leaving the block the contact no longer limits the step, hence the path ends there."""
-    return _poncelet(scene)[0]
-
-
-def end_time(scene: Scene) -> float:
+def end_time(scene: Scene, path: tuple[float, float, float] | None = None) -> float:
     """Simulated time [s]: the scene's, or the Poncelet estimate with a 30 % margin (exits: plus
-    the time to fly one projectile length beyond the block)."""
+    the time to fly one projectile length beyond the block); path: poncelet_path(scene) if known."""
     if scene.end_time_ms is not None:
         return scene.end_time_ms * 1e-3
-    t, _, exit_speed = poncelet_path(scene)
+    t, _, exit_speed = path if path is not None else poncelet_path(scene)
     extra = scene.projectile_info().length / exit_speed if exit_speed > 0 else 0.0
     return min(10e-3, 1.3 * t + extra)
 
@@ -145,11 +139,11 @@ def stable_time_step(scene: Scene, preset_name: str, rigid: bool, finest: float,
     return dt
 
 
-def predicted_steps(scene: Scene, preset_name: str, rigid: bool, finest: float, t_end: float) -> int:
+def predicted_steps(scene: Scene, preset_name: str, rigid: bool, finest: float, t_end: float,
+                    speeds: list[float]) -> int:
     """Steps to t_end: the time step follows the projectile's speed along the Poncelet path
-    (contact-limited while fast, gel-limited as it slows), and stays at its at-rest value once
-    the projectile has stopped or left the block."""
-    speeds = poncelet_speeds(scene)
+    (speeds, one per PONCELET_DT: contact-limited while fast, gel-limited as it slows), and stays
+    at its at-rest value once the path ends (stopped, or one length beyond the block)."""
     n_samples = 2000
     sample = t_end / n_samples
     steps = 0.0
@@ -165,7 +159,8 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
     effects = plan_effects(scene)
     cost = cost_model()
     ns = cost["ns_per_element_cycle_2_threads" if threads >= 2 else "ns_per_element_cycle_1_thread"]
-    t_end = end_time(scene)
+    speeds, depth, exit_speed = poncelet_history(scene)      # integrated once for all presets
+    t_end = end_time(scene, ((len(speeds) - 1) * PONCELET_DT, depth, exit_speed))
     info = scene.projectile_info()
     fraction = {"full": 1.0, "half": 0.5, "quarter": 0.25}[effects.model_extent]
     presets = {}
@@ -174,13 +169,12 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
         n_radius = preset.projectile_elements_per_radius
         projectile = int(fraction * 12 * n_radius ** 2 * max(1.0, info.length / info.diameter) * 2 * n_radius)
         dt = stable_time_step(scene, name, effects.rigid_projectile, finest)
-        steps = predicted_steps(scene, name, effects.rigid_projectile, finest, t_end)
+        steps = predicted_steps(scene, name, effects.rigid_projectile, finest, t_end, speeds)
         deformable = 0 if effects.rigid_projectile else projectile
         wall = cost["fixed_s"] + steps * ((elements + deformable) * ns * 1e-9 + cost["contact_ns_per_step"] * 1e-9)
         presets[name] = {"elements": int(elements + projectile), "gel_elements": int(elements),
                          "nodes": int(nodes), "steps": steps, "time_step_s": dt,
                          "element_size_mm": finest * 1e3, "predicted_wall_s": wall}
-    _, depth, exit_speed = poncelet_path(scene)
     return {"presets": presets, "chosen": scene.preset, "end_time_ms": t_end * 1e3,
             "effects": effects.as_list(), "threads": threads,
             "cost_model": {"ns_per_element_cycle": ns, **{k: v for k, v in cost.items()}},

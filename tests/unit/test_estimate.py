@@ -1,11 +1,15 @@
 """The cost model's step count (solver/estimate.py) against the steps of recorded runs: the
 time step is set by the gel cells lining the channel, thinned to exp(-eps_f) before they erode,
 and by the contact limit while the projectile is fast."""
+from pathlib import Path
+
 import pytest
 import yaml
 
-from solver.estimate import channel_thinning, estimate_elements, predicted_steps, stable_time_step
+from solver.estimate import channel_thinning, estimate_elements, poncelet_history, predicted_steps, stable_time_step
 from solver.scene import parse_scene
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 # (scene file, preset, model extent, end time [s], steps of the recorded run): runs of
 # 2026-12-16 on the project machine (README "What accuracy costs"). The 7N6 row is its nose-first
@@ -13,14 +17,14 @@ from solver.scene import parse_scene
 # under-predicts (to 1.515 ms: 5855 predicted, 10 004 run), as it does the 7N6 at standard and the
 # deforming V-MAX -- see the README, not asserted here
 RECORDED = [
-    ("examples/bb_calibration.yaml", "preview", "quarter", 1.626e-3, 4372),
-    ("examples/bb_calibration.yaml", "standard", "quarter", 1.626e-3, 11447),
-    ("examples/7n6_918.yaml", "preview", "half", 0.86e-3, 3814),
+    ("bb_calibration.yaml", "preview", "quarter", 1.626e-3, 4372),
+    ("bb_calibration.yaml", "standard", "quarter", 1.626e-3, 11447),
+    ("7n6_918.yaml", "preview", "half", 0.86e-3, 3814),
 ]
 
 
-def _scene(path):
-    with open(path) as f:
+def _scene(name):
+    with open(EXAMPLES / name) as f:
         return parse_scene(yaml.safe_load(f))
 
 
@@ -28,12 +32,12 @@ def _scene(path):
 def test_predicted_steps_match_recorded_runs_within_10_percent(path, preset, extent, t_end, steps):
     scene = _scene(path)
     _, _, finest = estimate_elements(scene, preset, extent)
-    predicted = predicted_steps(scene, preset, True, finest, t_end)
+    predicted = predicted_steps(scene, preset, True, finest, t_end, poncelet_history(scene)[0])
     assert predicted == pytest.approx(steps, rel=0.10)
 
 
 def test_time_step_follows_speed_and_cell_size():
-    scene = _scene("examples/7n6_918.yaml")
+    scene = _scene("7n6_918.yaml")
     _, _, finest = estimate_elements(scene, "standard", "half")
     fast, slow = (stable_time_step(scene, "standard", True, finest, v) for v in (918.0, 100.0))
     assert fast < slow                                     # contact-limited while fast
