@@ -111,4 +111,6 @@ def bench_contact(projectile: str = "7n6", velocity: float = 918.0, preset: str 
     return {"projectile": projectile, "velocity_m_s": velocity, "preset": preset, "threads": threads,
             "elements": with_contact.model.n_elements, "rigid_projectile": with_contact.rigid is not None,
             "ns_per_element_cycle_with_contact": on, "ns_per_element_cycle_without_contact": off,
-            "contact_share": (on - off) / off, "steps_per_run": steps, "runs": runs}
+            "contact_share": (on - off) / off, "steps_per_run": steps, "runs": runs,
+            # how often the contact's candidate face list was rebuilt over the embedded run
+            "contact_list_builds_per_step": sim.contact_search_builds / max(sim.steps, 1)}

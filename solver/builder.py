@@ -46,6 +46,9 @@ class ContactSet:
     # memory_steps steps goes on
     release_speed: float = 5.0        # [m/s]
     memory_steps: int = 3
+    # slack of the candidate list of target faces around the near box, in projectile radii
+    # (solver/contact/step.py: rebuilt when the motion since its build could use it up)
+    search_slack_radii: float = 1.0
 
 
 @dataclass

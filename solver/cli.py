@@ -108,7 +108,7 @@ def _bench_contact(args) -> int:
         print(f"{r['projectile']} at {r['velocity_m_s']:g} m/s, {r['preset']}, {r['elements']} elements, "
               f"{r['threads']} thread(s): {r['ns_per_element_cycle_with_contact']:.0f} ns per element-cycle with "
               f"contact, {r['ns_per_element_cycle_without_contact']:.0f} without: contact adds "
-              f"{r['contact_share']:.0%}")
+              f"{r['contact_share']:.0%} (face list rebuilt every {1 / max(r['contact_list_builds_per_step'], 1e-9):.1f} steps)")
     return 0
 
 

@@ -23,7 +23,8 @@ from solver.kernels.cycle import (CONTACT_DT, KINETIC_NOW, MAX_PENETRATION, N_WO
 from solver.kernels.element_pass import CHUNK
 from solver.kernels.node_pass import N_SUMS, NODE_CHUNK
 from solver.contact.pairs import N_PAIR_COLUMNS, N_STATE_COLUMNS, new_contact_state
-from solver.model import RIGID_NODE, Model
+from solver.contact.step import SEARCH_BUILDS, new_search_state
+from solver.model import Model
 
 
 @dataclass
@@ -46,6 +47,9 @@ class EnergyAudit:
         return asdict(self)
 
 
+CONTACT_SEARCH_INDEX = -3       # the search state's place in the contact tuple (cycle.run_cycles unpacks it)
+
+
 def _contact_arguments(model: Model, contact):
     """(tuple of contact arrays, parameter row) for the compiled loop; empty stand-ins when the
     model has no contact (the loop is compiled once for both)."""
@@ -57,7 +61,7 @@ def _contact_arguments(model: Model, contact):
         arrays = (np.zeros((0, 12), np.int32), i32(), i32(), *empty_grid, *empty_grid, i64(), i64(),
                   i64(), np.zeros(model.n_nodes, np.uint8), np.zeros((0, 3)), i64(), np.zeros(0), i64(),
                   np.zeros(3), np.zeros(3, np.int64), i64(1), i64(), i64(1),
-                  np.zeros((0, N_PAIR_COLUMNS)), np.zeros((1, N_STATE_COLUMNS)), np.zeros(0, np.uint8),
+                  np.zeros((0, N_PAIR_COLUMNS)), np.zeros((1, N_STATE_COLUMNS)), i64(), new_search_state(),
                   np.zeros((0, 3)), np.zeros((0, 3)))
         return arrays, params, 0
     faces = contact.faces
@@ -71,11 +75,14 @@ def _contact_arguments(model: Model, contact):
               np.zeros(8 * capacity, np.int64), np.zeros(grid_cells + 1, np.int64),
               np.zeros((capacity, N_PAIR_COLUMNS)),
               new_contact_state(model.n_nodes, contact.release_speed, contact.memory_steps),
-              ((model.constrained & RIGID_NODE) != 0).astype(np.uint8),
+              # candidate target faces near the projectile (a Verlet list, solver/contact/step.py)
+              np.zeros(faces.n_faces, np.int64), new_search_state(),
               # predicted positions and sweep displacements of the kinematic contact (rigid projectile)
               np.zeros((model.n_nodes, 3)), np.zeros((model.n_nodes, 3)))
-    from solver.kernels.cycle import C_FRICTION, C_MARGIN, C_MIN_SIZE, C_RADIUS, C_RIGID, C_STEP_FRACTION
+    from solver.kernels.cycle import (C_FRICTION, C_MARGIN, C_MIN_SIZE, C_RADIUS, C_RIGID, C_SEARCH_SLACK,
+                                      C_STEP_FRACTION)
     params[C_MARGIN] = contact.margin
+    params[C_SEARCH_SLACK] = contact.search_slack_radii * contact.projectile_radius
     params[C_FRICTION] = contact.friction
     params[C_STEP_FRACTION] = contact.step_fraction
     params[C_MIN_SIZE] = contact.min_target_size
@@ -241,6 +248,13 @@ class Simulation:
         error = (now + eroded) / reference - 1.0 if reference != 0.0 else 0.0
         return EnergyAudit(self.time, kinetic, internal, hourglass, viscous, contact, eroded,
                            free_kinetic, external, error)
+
+    @property
+    def contact_search_builds(self) -> int:
+        """How often the contact's candidate list of target faces was rebuilt (0 without contact)."""
+        if self.contact is None:
+            return 0
+        return int(self._contact_args[0][CONTACT_SEARCH_INDEX][SEARCH_BUILDS])
 
     @property
     def max_penetration_ratio(self) -> float:

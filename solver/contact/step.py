@@ -42,20 +42,83 @@ def _face_near(x, face_nodes, f, near_lo, near_hi):
     return True
 
 
+# Candidate target faces (a Verlet list; LS-DYNA and OpenRadioss re-sort their contact buckets
+# every few cycles the same way). Scanning the static grid of initial positions out to the
+# margin (the projectile's length plus two calibres, for the gel the projectile drags along)
+# visited ~36 000 faces per step on the 7N6 preview, 5.4 ms against the 8 ms of the rest of the
+# cycle. The list keeps the faces whose current box lies within search_slack (ContactSet.
+# search_slack_radii projectile radii) of the near box; it is rebuilt once the fastest node's
+# travel since the build plus the growth of the near box beyond its build-time extent reaches
+# that slack, so that no unlisted face can have reached the near box.
+SEARCH_COUNT, SEARCH_TRAVEL, SEARCH_BUILDS, SEARCH_SLACK, SEARCH_BOX = 0, 1, 2, 3, 4   # BOX..BOX+5: lo, hi
+N_SEARCH = 10
+
+
+def new_search_state() -> np.ndarray:
+    search = np.zeros(N_SEARCH)
+    search[SEARCH_COUNT] = -1.0          # not built yet
+    return search
+
+
+@numba.njit(inline="always", cache=True)
+def _search_is_stale(search, near_lo, near_hi):
+    """True when the list must be rebuilt: never built, or the travel of the fastest node since
+    the build (search[SEARCH_TRAVEL], advanced by the time loop) plus how far the near box has
+    grown beyond its build-time extent could bring an unlisted face into the near box."""
+    if search[SEARCH_COUNT] < 0.0:
+        return True
+    grown = 0.0
+    for d in range(3):
+        grown = max(grown, search[SEARCH_BOX + d] - near_lo[d], near_hi[d] - search[SEARCH_BOX + 3 + d])
+    return search[SEARCH_TRAVEL] + grown >= search[SEARCH_SLACK]
+
+
+@numba.njit(cache=True)
+def _build_candidates(x, alive, face_nodes, face_owner, face_other, origin, cell, dims, ptr, ids,
+                      wide_lo, wide_hi, near_lo, near_hi, slack, candidates, search):
+    """List the target faces (from the static grid of initial centres, out to the margin) whose
+    current box meets the near box widened by `slack`; faces whose elements have all eroded
+    never come back and are left out."""
+    lo = near_lo - slack
+    hi = near_hi + slack
+    n = 0
+    i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, origin, cell, dims)
+    for a in range(i0, i1 + 1):
+        for b in range(j0, j1 + 1):
+            for c in range(k0, k1 + 1):
+                flat = (a * dims[1] + b) * dims[2] + c
+                for q in range(ptr[flat], ptr[flat + 1]):
+                    f = ids[q]
+                    if alive[face_owner[f]] <= 0.0 and (face_other[f] < 0 or alive[face_other[f]] <= 0.0):
+                        continue
+                    if _face_near(x, face_nodes, f, lo, hi):
+                        candidates[n] = f
+                        n += 1
+    search[SEARCH_COUNT] = n
+    search[SEARCH_TRAVEL] = 0.0
+    search[SEARCH_BUILDS] += 1.0
+    search[SEARCH_SLACK] = slack
+    for d in range(3):
+        search[SEARCH_BOX + d] = near_lo[d]
+        search[SEARCH_BOX + 3 + d] = near_hi[d]
+
+
 @numba.njit(cache=True)
 def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_owner, face_other,
                  target_face_origin, target_face_cell, target_face_dims, target_face_ptr, target_face_ids,
                  target_node_origin, target_node_cell, target_node_dims, target_node_ptr, target_node_ids,
                  projectile_faces, projectile_nodes, projectile_rigid, projectile_radius,
-                 margin, friction, dt, step_fraction, min_target_size,
+                 margin, search_slack, friction, dt, step_fraction, min_target_size,
                  f_ext, touched, touched_flag, n_touched_prev, v_old,
                  masters, signs, slaves, grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, stats,
-                 pairs, state, rigid_flag, constrained, element_forces_flat, dt_old, xp, disp, conn):
+                 pairs, state, candidates, search, constrained, element_forces_flat, dt_old, xp, disp, conn):
     """Fill f_ext with this cycle's contact forces; returns (n_touched, dt_limit).
 
     touched[:n_touched] lists the nodes that carry a contact force (their velocity before the
     node update is saved in v_old for the contact work). state: the per-node contact history
-    (pairs.new_contact_state). xp, disp (n_nodes, 3): scratch for the predicted positions and
+    (pairs.new_contact_state). candidates, search: the candidate target faces and the state of
+    their list (new_search_state; search[SEARCH_TRAVEL] is advanced by the time loop with the
+    fastest node's travel each step). xp, disp (n_nodes, 3): scratch for the predicted positions and
     the sweeps' displacements (only the contact zone's rows are written and read).
 
     The pairs are found on the predicted end-of-step positions xp and their forces resolve them
@@ -95,40 +158,40 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
     wide_lo = lo - margin; wide_hi = hi + margin
     near_lo = lo - pad; near_hi = hi + pad
 
-    # target faces near the projectile (static grid of initial centres -> current box test)
+    # target faces near the projectile: the candidate list (rebuilt when the motion since its
+    # build could bring an unlisted face into the near box), then the current box test
+    if _search_is_stale(search, near_lo, near_hi):
+        _build_candidates(x, alive, face_nodes, face_owner, face_other, target_face_origin, target_face_cell,
+                          target_face_dims, target_face_ptr, target_face_ids, wide_lo, wide_hi, near_lo, near_hi,
+                          search_slack, candidates, search)
     n_target = 0
     min_size = 1e300
-    i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, target_face_origin, target_face_cell, target_face_dims)
-    for a in range(i0, i1 + 1):
-        for b in range(j0, j1 + 1):
-            for c in range(k0, k1 + 1):
-                flat = (a * target_face_dims[1] + b) * target_face_dims[2] + c
-                for q in range(target_face_ptr[flat], target_face_ptr[flat + 1]):
-                    f = target_face_ids[q]
-                    sign = target_face_sign(f, face_owner, face_other, alive)
-                    if sign == 0 and face_other[f] >= 0 and _face_near(x, face_nodes, f, near_lo, near_hi):
-                        # an intact element by the projectile turned inside out at a corner
-                        # fails (solver/erosion.py corner_inverted); its faces then switch on
-                        for e in (face_owner[f], face_other[f]):
-                            if alive[e] >= ALIVE and corner_inverted(x, conn, e):
-                                alive[e] = FIRST_RAMP
-                        sign = target_face_sign(f, face_owner, face_other, alive)
-                    if sign == 0:
-                        continue
-                    if not _face_near(x, face_nodes, f, near_lo, near_hi):
-                        continue
-                    if n_target >= masters.shape[0]:
-                        stats[STAT_TOO_MANY] = 1.0
-                        break
-                    masters[n_target] = f
-                    signs[n_target] = sign
-                    n_target += 1
-                    for col in range(face_nodes.shape[1]):
-                        if face_nodes[f, col] >= 0:
-                            predict_node(face_nodes[f, col], x, v, mass, constrained, element_forces_flat,
-                                         node_slot_ptr, node_slots, f_ext, dt_avg, dt, xp)
-                    _, _, _, _, _, _, size = _face_geometry(x, face_nodes, f, 1.0)
-                    min_size = min(min_size, size)
+    for q in range(int(search[SEARCH_COUNT])):
+        f = candidates[q]
+        sign = target_face_sign(f, face_owner, face_other, alive)
+        if sign == 0 and face_other[f] >= 0 and _face_near(x, face_nodes, f, near_lo, near_hi):
+            # an intact element by the projectile turned inside out at a corner
+            # fails (solver/erosion.py corner_inverted); its faces then switch on
+            for e in (face_owner[f], face_other[f]):
+                if alive[e] >= ALIVE and corner_inverted(x, conn, e):
+                    alive[e] = FIRST_RAMP
+            sign = target_face_sign(f, face_owner, face_other, alive)
+        if sign == 0:
+            continue
+        if not _face_near(x, face_nodes, f, near_lo, near_hi):
+            continue
+        if n_target >= masters.shape[0]:
+            stats[STAT_TOO_MANY] = 1.0
+            break
+        masters[n_target] = f
+        signs[n_target] = sign
+        n_target += 1
+        for col in range(face_nodes.shape[1]):
+            if face_nodes[f, col] >= 0:
+                predict_node(face_nodes[f, col], x, v, mass, constrained, element_forces_flat,
+                             node_slot_ptr, node_slots, f_ext, dt_avg, dt, xp)
+        _, _, _, _, _, _, size = _face_geometry(x, face_nodes, f, 1.0)
+        min_size = min(min_size, size)
     grid_cell = 2.0 * max(min_size, 1e-6) if n_target > 0 else projectile_radius
     # projectile nodes against target faces
     n_pairs = collect_pairs(xp, mass, face_nodes, signs, masters, n_target, slaves,

@@ -12,14 +12,16 @@ import numba
 
 from solver.contact.step import contact_step, contact_work
 from solver.kernels.element_pass import element_pass
-from solver.kernels.node_pass import N_SUMS, SUM_EXTERNAL_WORK, SUM_KINETIC, SUM_NONFINITE, SUM_WALL_WORK, node_pass
+from solver.contact.step import SEARCH_TRAVEL
+from solver.kernels.node_pass import (N_SUMS, SUM_EXTERNAL_WORK, SUM_KINETIC, SUM_NONFINITE, SUM_SPEED2_MAX,
+                                      SUM_WALL_WORK, node_pass)
 from solver.rigid.body import rigid_update
 
 # work_totals slots
 WORK_EXTERNAL, WORK_WALL, KINETIC_NOW, WORK_CONTACT, CONTACT_DT, MAX_PENETRATION = 0, 1, 2, 3, 4, 5
 N_WORK = 6
 # contact_params slots
-C_MARGIN, C_FRICTION, C_STEP_FRACTION, C_MIN_SIZE, C_RADIUS, C_RIGID = 0, 2, 3, 4, 5, 6   # 1: unused
+C_MARGIN, C_SEARCH_SLACK, C_FRICTION, C_STEP_FRACTION, C_MIN_SIZE, C_RADIUS, C_RIGID = 0, 1, 2, 3, 4, 5, 6
 
 STATUS_OK = 0
 STATUS_DT_COLLAPSE = 1
@@ -48,6 +50,10 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
     element setting the time step (or at fault); died counts elements eroded in these cycles.
     """
     element_forces_flat = element_forces.reshape((element_forces.shape[0] * 8, 3))
+    (face_nodes, face_owner, face_other, tf_origin, tf_cell, tf_dims, tf_ptr, tf_ids,
+     tn_origin, tn_cell, tn_dims, tn_ptr, tn_ids, projectile_faces, projectile_nodes,
+     touched, touched_flag, v_old, masters, signs, slaves, g_origin, g_dims, g_ptr, g_ids, g_fill,
+     pairs, contact_state, candidates, search, predicted_x, sweep_disp) = contact
     steps = 0
     died = 0
     dt_element = -1
@@ -77,19 +83,15 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
         # forces (m / dt^2 on the predicted penetration) up by orders of magnitude; the loop may
         # overshoot t_end by less than one step instead
         if contact_on:
-            (face_nodes, face_owner, face_other, tf_origin, tf_cell, tf_dims, tf_ptr, tf_ids,
-             tn_origin, tn_cell, tn_dims, tn_ptr, tn_ids, projectile_faces, projectile_nodes,
-             touched, touched_flag, v_old, masters, signs, slaves, g_origin, g_dims, g_ptr, g_ids, g_fill,
-             pairs, contact_state, rigid_flag, predicted_x, sweep_disp) = contact
             n_touched, dt_limit = contact_step(
                 x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_owner, face_other,
                 tf_origin, tf_cell, tf_dims, tf_ptr, tf_ids, tn_origin, tn_cell, tn_dims, tn_ptr, tn_ids,
                 projectile_faces, projectile_nodes, contact_params[C_RIGID] > 0.0, contact_params[C_RADIUS],
-                contact_params[C_MARGIN], contact_params[C_FRICTION], dt_new,
+                contact_params[C_MARGIN], contact_params[C_SEARCH_SLACK], contact_params[C_FRICTION], dt_new,
                 contact_params[C_STEP_FRACTION], contact_params[C_MIN_SIZE],
                 external_force, touched, touched_flag, contact_count[0], v_old,
                 masters, signs, slaves, g_origin, g_dims, g_ptr, g_ids, g_fill, contact_stats,
-                pairs, contact_state, rigid_flag, constrained, element_forces_flat, dt_old,
+                pairs, contact_state, candidates, search, constrained, element_forces_flat, dt_old,
                 predicted_x, sweep_disp, conn)
             contact_count[0] = n_touched
             work_totals[CONTACT_DT] = dt_limit
@@ -106,11 +108,17 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
                                                       0.5 * (dt_old + dt_new))
         kinetic = rigid_kinetic
         nonfinite = 0.0
+        speed2_max = 0.0
         for c in range(chunk_sums.shape[0]):
             kinetic += chunk_sums[c, SUM_KINETIC]
             work_totals[WORK_EXTERNAL] += chunk_sums[c, SUM_EXTERNAL_WORK]
             work_totals[WORK_WALL] += chunk_sums[c, SUM_WALL_WORK]
             nonfinite += chunk_sums[c, SUM_NONFINITE]
+            speed2_max = max(speed2_max, chunk_sums[c, SUM_SPEED2_MAX])
+        if contact_on:
+            # how far any node (other than a rigid body's) can have moved since the contact's
+            # candidate list was built (solver/contact/step.py)
+            search[SEARCH_TRAVEL] += dt_new * np.sqrt(speed2_max)
         work_totals[KINETIC_NOW] = kinetic
         time += dt_new
         dt_old = dt_new

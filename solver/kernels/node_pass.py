@@ -19,8 +19,8 @@ NODE_CHUNK = 2048
 # The node pass is pure memory traffic; reassociation buys nothing here.
 NODE_FASTMATH = {"nsz", "arcp", "contract", "afn"}
 # per-chunk sums written by node_pass
-SUM_KINETIC, SUM_EXTERNAL_WORK, SUM_WALL_WORK, SUM_NONFINITE = 0, 1, 2, 3
-N_SUMS = 4
+SUM_KINETIC, SUM_EXTERNAL_WORK, SUM_WALL_WORK, SUM_NONFINITE, SUM_SPEED2_MAX = 0, 1, 2, 3, 4
+N_SUMS = 5
 
 
 @numba.njit(parallel=True, fastmath=NODE_FASTMATH, cache=True)
@@ -30,7 +30,8 @@ def node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_
     bit 3 (value 8): the node belongs to a rigid body and is skipped here.
 
     chunk_sums[c] = (kinetic energy at t_n, external work of constraints over the step,
-    wall work over the step, count of non-finite velocities)."""
+    wall work over the step, count of non-finite velocities, largest squared speed v_{n+1/2}^2
+    of a node moved here -- the contact's candidate list needs how far any node can have gone)."""
     n_nodes = x.shape[0]
     n_chunks = chunk_sums.shape[0]
     dt_half_sum = 0.5 * (dt_old + dt_new)
@@ -39,6 +40,7 @@ def node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_
         external_work = 0.0
         wall_work = 0.0
         nonfinite = 0.0
+        speed2_max = 0.0
         for n in range(chunk * NODE_CHUNK, min((chunk + 1) * NODE_CHUNK, n_nodes)):
             fx = external_force[n, 0]; fy = external_force[n, 1]; fz = external_force[n, 2]
             for k in range(node_slot_ptr[n], node_slot_ptr[n + 1]):
@@ -78,9 +80,11 @@ def node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_
             kinetic += 0.5 * m * (ax * ax + ay * ay + az * az)
             if not (abs(vx) + abs(vy) + abs(vz) < 1e300):
                 nonfinite += 1.0
+            speed2_max = max(speed2_max, vx * vx + vy * vy + vz * vz)
             v[n, 0] = vx; v[n, 1] = vy; v[n, 2] = vz
             x[n, 0] += dt_new * vx; x[n, 1] += dt_new * vy; x[n, 2] += dt_new * vz
         chunk_sums[chunk, SUM_KINETIC] = kinetic
         chunk_sums[chunk, SUM_EXTERNAL_WORK] = external_work
         chunk_sums[chunk, SUM_WALL_WORK] = wall_work
         chunk_sums[chunk, SUM_NONFINITE] = nonfinite
+        chunk_sums[chunk, SUM_SPEED2_MAX] = speed2_max

@@ -52,7 +52,7 @@ def main() -> None:
         for e in (int(faces.owner[f]), int(faces.other[f])):
             if e >= 0:
                 faces_of[e].append(f)
-    state = sim._contact_args[0][-4]      # contact tuple: ..., pairs, state, rigid flag, predicted x, sweep scratch
+    state = sim._contact_args[0][-5]      # contact tuple: ..., pairs, state, candidates, search, predicted x, sweep scratch
     header = state.shape[0] - 1
     where = np.zeros(2, np.int64)
     one = np.zeros(1, np.int64)

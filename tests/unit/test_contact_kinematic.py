@@ -66,3 +66,29 @@ def test_the_contact_takes_energy_and_never_gives_it(bb_run):
 
 def test_the_ball_stays_out_of_live_gel(bb_run):
     assert bb_run["worst"] < 0.2
+
+
+def test_the_candidate_list_of_faces_finds_what_a_scan_of_every_step_finds():
+    """The contact keeps a list of the target faces near the projectile and rebuilds it only when
+    the motion since its build could have brought an unlisted face into reach
+    (solver/contact/step.py). With no slack it is rebuilt every step, which is the direct scan
+    of the static grid it replaced; the two runs must be the same to the last bit."""
+    import dataclasses
+    scene = parse_scene({"projectile": "7n6", "impact_velocity_m_s": 918.0, "yaw_deg": 0, "spin": False,
+                         "preset": "preview", "block": {"length_mm": 40, "width_mm": 20, "height_mm": 20},
+                         "end_time_ms": 0.04, "outputs": {"vtkhdf": False, "vtp": False, "plots": False}})
+    runs = {}
+    for slack in (0.0, 1.0):
+        case = build_case(scene)
+        contact = dataclasses.replace(case.contact, search_slack_radii=slack)
+        sim = Simulation(case.model, contact=contact, rigid=case.rigid)
+        sim.advance(40e-6)
+        runs[slack] = (sim, case.model)
+    (scan, scan_model), (listed, listed_model) = runs[0.0], runs[1.0]
+    assert scan.steps == listed.steps > 50
+    assert scan.contact_search_builds == scan.steps
+    assert 1 <= listed.contact_search_builds < scan.steps / 3
+    assert np.array_equal(scan_model.x, listed_model.x)
+    assert np.array_equal(scan_model.v, listed_model.v)
+    assert np.array_equal(scan_model.alive, listed_model.alive)
+    assert listed_model.v[case.contact.projectile_nodes, 2].max() < 917.0   # the bullet was slowed: contact acted
