@@ -23,10 +23,12 @@ class ModelError(ValueError):
     """A model that cannot be simulated; the message names the element, node or field."""
 
 
-def element_volumes(nodes: np.ndarray, elements: np.ndarray) -> np.ndarray:
-    """Exact volumes of trilinear hexes (the same FB volume the kernel uses)."""
-    from solver.kernels.geometry import hex_volumes
-    return hex_volumes(np.ascontiguousarray(nodes, dtype=np.float64), np.ascontiguousarray(elements, dtype=np.int32))
+def element_geometry(nodes: np.ndarray, elements: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Exact volumes of trilinear hexes (the same FB volume the kernel uses) and their time-step
+    lengths (volume over the largest face, as the kernel computes them)."""
+    from solver.kernels.geometry import hex_volumes_and_lengths
+    return hex_volumes_and_lengths(np.ascontiguousarray(nodes, dtype=np.float64),
+                                   np.ascontiguousarray(elements, dtype=np.int32))
 
 
 def node_slot_table(elements: np.ndarray, n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
@@ -59,6 +61,7 @@ class Model:
     materials: list[Material]
     mat_params: np.ndarray         # (nmat, NPARAM)
     vol0: np.ndarray
+    length0: np.ndarray            # (ne,) initial time-step length (volume / largest face) [m]
     vol: np.ndarray
     dev_stress: np.ndarray         # (ne,6) xx yy zz xy yz zx [Pa]
     pressure: np.ndarray           # (ne,) EOS pressure [Pa], + in compression
@@ -99,7 +102,7 @@ class Model:
     def bytes_per_element(self) -> float:
         arrays = [getattr(self, f) for f in (
             "x", "x0", "v", "mass", "constrained", "external_force", "node_slot_ptr", "node_slots", "conn",
-            "material", "vol0", "vol", "dev_stress", "pressure", "plastic_strain", "energy", "temperature",
+            "material", "vol0", "length0", "vol", "dev_stress", "pressure", "plastic_strain", "energy", "temperature",
             "alive", "bulk_visc_energy", "hourglass_energy", "element_forces", "hourglass_previous",
             "bulk_visc_previous", "integration_point_slot", "ip_dev_stress", "ip_plastic_strain",
             "ip_temperature")]
@@ -184,7 +187,7 @@ def build_model(nodes: np.ndarray, elements: np.ndarray, element_material: np.nd
     mat_params = np.zeros((len(materials), NPARAM))
     for i, mat in enumerate(materials):
         mat_params[i] = pack_material(mat, strain_rate=strain_rate, thermal_softening=thermal_softening)
-    vol0 = element_volumes(nodes, elements)
+    vol0, length0 = element_geometry(nodes, elements)
     density = mat_params[element_material, 0]
     mass = np.zeros(n_nodes)
     np.add.at(mass, elements.reshape(-1), np.repeat(density * vol0 / 8.0, 8))
@@ -202,7 +205,7 @@ def build_model(nodes: np.ndarray, elements: np.ndarray, element_material: np.nd
         constrained=np.zeros(n_nodes, dtype=np.uint8), external_force=np.zeros_like(nodes),
         node_slot_ptr=ptr, node_slots=slots,
         conn=elements, material=element_material, materials=list(materials), mat_params=mat_params,
-        vol0=vol0, vol=vol0.copy(), dev_stress=np.zeros((n_elements, 6)), pressure=np.zeros(n_elements),
+        vol0=vol0, length0=length0, vol=vol0.copy(), dev_stress=np.zeros((n_elements, 6)), pressure=np.zeros(n_elements),
         plastic_strain=np.zeros(n_elements), energy=np.zeros(n_elements),
         temperature=temperature, alive=np.ones(n_elements),
         bulk_visc_energy=np.zeros(n_elements), hourglass_energy=np.zeros(n_elements),

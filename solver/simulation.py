@@ -147,7 +147,7 @@ class Simulation:
         time, dt, steps, status, element, died = run_cycles(
             max_steps, t_end, self.time, self.dt, m.time_step_safety, dt_floor, self.dt_cap,
             m.x, m.v, m.mass, m.constrained, m.external_force, m.node_slot_ptr, m.node_slots,
-            m.conn, m.material, m.mat_params, m.vol0, m.vol, m.dev_stress, m.pressure, m.plastic_strain,
+            m.conn, m.material, m.mat_params, m.vol0, m.length0, m.vol, m.dev_stress, m.pressure, m.plastic_strain,
             m.energy, m.temperature, m.alive, m.bulk_visc_energy, m.hourglass_energy, m.element_forces,
             m.hourglass_previous, m.bulk_visc_previous, m.hourglass_coef, m.q_quadratic, m.q_linear, wall_on, 0.0 if m.wall_z is None else m.wall_z,
             self.chunk_dt, self.chunk_dt_element, self.chunk_died, self.chunk_sums, self.work_totals,

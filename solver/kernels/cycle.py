@@ -32,7 +32,7 @@ STATUS_NO_ELEMENT = 3
 @numba.njit(cache=True)
 def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
                x, v, mass, constrained, external_force, node_slot_ptr, node_slots,
-               conn, material, mat_params, vol0, vol, dev_stress, pressure, plastic_strain, energy,
+               conn, material, mat_params, vol0, length0, vol, dev_stress, pressure, plastic_strain, energy,
                temperature, alive, bulk_visc_energy, hourglass_energy, element_forces,
                hourglass_previous, bulk_visc_previous, hourglass_coef, q_quadratic, q_linear, wall_on, wall_z,
                chunk_dt, chunk_dt_element, chunk_died, chunk_sums, work_totals,
@@ -58,7 +58,7 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
     died = 0
     dt_element = -1
     while steps < max_steps and time < t_end:
-        element_pass(x, v, conn, material, mat_params, vol0, vol, dev_stress, pressure, plastic_strain,
+        element_pass(x, v, conn, material, mat_params, vol0, length0, vol, dev_stress, pressure, plastic_strain,
                      energy, temperature, alive, bulk_visc_energy, hourglass_energy, element_forces,
                      hourglass_previous, bulk_visc_previous, dt_old, hourglass_coef, q_quadratic, q_linear, chunk_dt, chunk_dt_element, chunk_died,
                      integration_points)

@@ -21,7 +21,7 @@ import numpy as np
 import numba
 from numba import prange
 
-from solver.erosion import next_alive_factor
+from solver.erosion import FIRST_RAMP, next_alive_factor
 from solver.kernels.hex8 import FASTMATH, characteristic_length, viscous_hourglass, volume_gradients
 from solver.kernels.hex8_selective import selective_reduced_range
 from solver.kernels.scratch import stack_array_3x3, stack_array_3x8
@@ -33,7 +33,7 @@ CHUNK = 512
 
 
 @numba.njit(parallel=True, fastmath=FASTMATH, cache=True)
-def element_pass(x, v, conn, material, mp, vol0, vol, dev_stress, pressure, plastic_strain,
+def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, pressure, plastic_strain,
                  energy, temperature, alive, bulk_visc_energy, hourglass_energy, element_forces,
                  hourglass_previous, bulk_visc_previous,
                  dt_old, hourglass_coef, q_quadratic, q_linear, chunk_dt, chunk_dt_element, chunk_died,
@@ -190,6 +190,12 @@ def element_pass(x, v, conn, material, mp, vol0, vol, dev_stress, pressure, plas
             c2 = bulk_tangent / mp[mi, P.RHO0] + (4.0 / 3.0) * mp[mi, P.SHEAR] / rho
             c = np.sqrt(c2)
             length = characteristic_length(xe, volume)
+            if factor >= 1.0 and length < mp[mi, P.EROSION_DISTORTION] * length0[e]:
+                # flattened or sheared to a sliver without reaching the failure strain (one-point
+                # hourglass-type distortion at the cavity wall): it would set the time step of the
+                # whole model, falling for hundreds of microseconds (7N6 preview: one cell at
+                # L/L0 = 0.1-0.2 held the step at 100-220 ns, against ~1 us undeformed)
+                factor = FIRST_RAMP
             q = 0.0
             q_speed = 0.0
             if rate_volumetric < 0.0:

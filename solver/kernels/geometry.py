@@ -2,7 +2,7 @@
 import numpy as np
 import numba
 
-from solver.kernels.hex8 import volume_gradients
+from solver.kernels.hex8 import characteristic_length, volume_gradients
 
 # the three edge neighbours of each corner, ordered so that a valid hex has positive
 # corner Jacobians det[x_b - x_a, x_c - x_a, x_d - x_a]
@@ -11,15 +11,24 @@ CORNER_NEIGHBOURS = np.array([[1, 3, 4], [2, 0, 5], [3, 1, 6], [0, 2, 7],
 
 
 @numba.njit(cache=True)
-def hex_volumes(nodes, elements):
+def hex_volumes_and_lengths(nodes, elements):
+    """Volume and time-step length (volume over the largest face, hex8.characteristic_length) of
+    each hex."""
     xe = np.empty((3, 8)); b = np.empty((3, 8))
-    out = np.empty(elements.shape[0])
+    volumes = np.empty(elements.shape[0])
+    lengths = np.empty(elements.shape[0])
     for e in range(elements.shape[0]):
         for a in range(8):
             for i in range(3):
                 xe[i, a] = nodes[elements[e, a], i]
-        out[e] = volume_gradients(xe, b)
-    return out
+        volumes[e] = volume_gradients(xe, b)
+        lengths[e] = characteristic_length(xe, volumes[e])
+    return volumes, lengths
+
+
+@numba.njit(cache=True)
+def hex_volumes(nodes, elements):
+    return hex_volumes_and_lengths(nodes, elements)[0]
 
 
 @numba.njit(cache=True)

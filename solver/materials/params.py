@@ -48,6 +48,7 @@ RIGID = 27         # 1.0: element belongs to a rigid body (no stress update)
 HOURGLASS_SHEAR = 28   # 1.0: hourglass viscosity scaled by the shear wave speed (Material.hourglass_wave)
 HOURGLASS_SCALE = 29   # factor on the model's hourglass coefficient (Material.hourglass_scale)
 ELEMENT_FORMULATION = 30   # ONE_POINT or SELECTIVE_REDUCED (Material.element_formulation)
+EROSION_DISTORTION = 31    # erode when the time-step length falls below this x its initial one (0: never)
 NPARAM = 32
 
 # element formulations (solver/kernels/element_pass.py, solver/kernels/hex8_selective.py)
@@ -100,6 +101,7 @@ def pack_material(mat: Material, *, strain_rate: bool = True, thermal_softening:
         row[EOS_P0:EOS_P0 + 7] = (eos.C0, eos.C1, eos.C2, eos.C3, eos.C4, eos.C5, eos.C6)
     row[PRESSURE_CUTOFF] = NO_CUTOFF if mat.pressure_cutoff is None else mat.pressure_cutoff
     row[EROSION_STRAIN] = NEVER if mat.erosion_plastic_strain is None else mat.erosion_plastic_strain
+    row[EROSION_DISTORTION] = 0.0 if mat.erosion_distortion is None else mat.erosion_distortion
     row[BULK0] = mat.bulk_modulus()
     row[T_INITIAL] = mat.initial_temperature
     assert math.isfinite(row[BULK0]) and row[BULK0] > 0

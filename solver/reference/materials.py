@@ -99,6 +99,11 @@ class Material:
     strength: Strength
     eos: EOS
     erosion_plastic_strain: float | None = None   # erode when ε_p ≥ this (None: never)
+    # erode when the element's time-step length (volume / largest face) falls below this fraction
+    # of its initial length (None: never); LS-DYNA's time-step erosion (*CONTROL_TIMESTEP ERODE=1
+    # with *CONTROL_TERMINATION DTMIN), measured on the element's own geometry so that a graded
+    # mesh's flat cells are judged against their own shape and a shock's compression does not count
+    erosion_distortion: float | None = None
     pressure_cutoff: float | None = None          # most tensile pressure allowed [Pa] (< 0); None: none
     specific_heat: float = 0.0           # c_p [J/(kg·K)], for adiabatic heating
     taylor_quinney: float = 0.9          # fraction of plastic work turned into heat
@@ -165,6 +170,10 @@ def validate_material(mat: Material) -> None:
          f"must be 'dilatational' or 'shear' (got {mat.hourglass_wave!r})")
     need(math.isfinite(mat.hourglass_scale) and 0.0 <= mat.hourglass_scale <= 10.0, "hourglass_scale",
          f"must be in [0, 10] (got {mat.hourglass_scale!r})")
+    need(mat.erosion_distortion is None or 0.0 < mat.erosion_distortion < 1.0, "erosion_distortion",
+         f"must be None or in (0, 1) (got {mat.erosion_distortion!r})")
+    need(mat.erosion_distortion is None or mat.element_formulation == "one_point", "erosion_distortion",
+         "is applied by the one-point element only (solver/kernels/element_pass.py); set it to None")
     need(mat.element_formulation in ELEMENT_FORMULATIONS, "element_formulation",
          f"must be one of {ELEMENT_FORMULATIONS} (got {mat.element_formulation!r})")
     need(math.isfinite(mat.shear_modulus) and mat.shear_modulus >= 0.0, "shear_modulus",
@@ -222,6 +231,10 @@ GELATIN_10PCT_4C_CARD = Material(
     # (C2 = C1(2s−1), C3 = C1(s−1)(3s−1)); the card has no energy term, hence γ0 = 0 (§1b).
     eos=MieGruneisen(c0=1520.0, s=2.0, gamma0=0.0, a=0.0),
     erosion_plastic_strain=0.9,           # [C] Zochowski FS = 0.9; the seed paper's ε_c = 0.9
+    # [A] not in the card: a cell flattened or sheared to a quarter of its time-step length before it
+    # reaches FS fails too (time-step erosion, Material.erosion_distortion): 7N6 preview 9 639 -> 5 720
+    # steps, BB preview unchanged (never fires), see the README "What accuracy costs"
+    erosion_distortion=0.25,
     # [C] Zochowski PC = 0.014 MPa, a tensile cutoff: LS-DYNA expects it negative (§1c note).
     pressure_cutoff=-0.014e6,
     specific_heat=0.0, taylor_quinney=0.0,   # no thermal model for gelatin (isothermal)

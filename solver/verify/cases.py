@@ -177,7 +177,7 @@ def rigid_rotation() -> list[VerifyResult]:
     m = model
     for step in range(n_steps):
         dt_old = dt if step > 0 else 0.0     # the initial stress is the stress at t = 0
-        element_pass(m.x, m.v, m.conn, m.material, m.mat_params, m.vol0, m.vol, m.dev_stress, m.pressure,
+        element_pass(m.x, m.v, m.conn, m.material, m.mat_params, m.vol0, m.length0, m.vol, m.dev_stress, m.pressure,
                      m.plastic_strain, m.energy, m.temperature, m.alive, m.bulk_visc_energy, m.hourglass_energy,
                      m.element_forces, m.hourglass_previous, m.bulk_visc_previous, dt_old, m.hourglass_coef, m.q_quadratic, m.q_linear,
                      sim.chunk_dt, sim.chunk_dt_element, sim.chunk_died,
@@ -187,7 +187,7 @@ def rigid_rotation() -> list[VerifyResult]:
         node_pass(m.x, m.v, m.mass, m.constrained, forces, m.node_slot_ptr, m.node_slots, m.external_force,
                   dt, dt, False, 0.0, sim.chunk_sums)
     # one more element pass brings the stress to the final configuration
-    element_pass(m.x, m.v, m.conn, m.material, m.mat_params, m.vol0, m.vol, m.dev_stress, m.pressure,
+    element_pass(m.x, m.v, m.conn, m.material, m.mat_params, m.vol0, m.length0, m.vol, m.dev_stress, m.pressure,
                  m.plastic_strain, m.energy, m.temperature, m.alive, m.bulk_visc_energy, m.hourglass_energy,
                  m.element_forces, m.hourglass_previous, m.bulk_visc_previous, dt, m.hourglass_coef, m.q_quadratic, m.q_linear,
                  sim.chunk_dt, sim.chunk_dt_element, sim.chunk_died,

@@ -106,8 +106,6 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "(the ball drifts sideways at 0.3-0.5 m/s, 199 gel elements eroded against 4 x 39 in the quarter "
         "model); with the kinematic contact's sequential sweeps it was +5.3 %, with order-independent "
         "Jacobi sweeps alone +2.7 % but nodes left 0.22 deep (short block hard case)",
-    ("half-7n6-yaw3", "max_stressed_zone_diameter_mm"):
-        "measured 54.6 mm half vs 52.6 mm full (+3.8 %; exit velocity 802.5 vs 801.5 m/s agrees)",
     ("rigid-bb", "max_stressed_zone_diameter_mm"):
         "measured 25.6 mm rigid vs 23.5 mm deformable (+8.9 %; exit velocity 82.3 vs 84.1 m/s agrees, "
         "-2.1 %): the deformable BB is a selective-reduced steel hex (solver/kernels/hex8_selective.py)",

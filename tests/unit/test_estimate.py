@@ -12,10 +12,9 @@ from solver.scene import parse_scene
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 # (scene file, preset, model extent, end time [s], steps of the recorded run): runs of
-# 2026-12-16 on the project machine (README "What accuracy costs"). The 7N6 row is its nose-first
-# phase (a run cut at 0.86 ms); once it tumbles its side crushes the cells further and the model
-# under-predicts (to 1.515 ms: 5855 predicted, 10 004 run), as it does the 7N6 at standard and the
-# deforming V-MAX -- see the README, not asserted here. The preview rows were recorded with the
+# 2026-12-16 on the project machine (README "What accuracy costs"). The first 7N6 row is its
+# nose-first phase (a run cut at 0.86 ms); the deforming V-MAX is still under-predicted (see the
+# README), not asserted here. The preview rows were recorded with the
 # penalty contact of before session 4; the BB standard row with the kinematic contact (session 4:
 # 13 840 steps, where the penalty contact took 11 447 and the model predicts 11 645, -16 %: the
 # contact's cells are crushed differently; a strict xfail until the model follows)
@@ -25,6 +24,10 @@ RECORDED = [
     ("bb_calibration.yaml", "preview", "quarter", 1.626e-3, 4372),
     pytest.param("bb_calibration.yaml", "standard", "quarter", 1.626e-3, 13840, marks=_KINEMATIC_MISS),
     ("7n6_918.yaml", "preview", "half", 0.86e-3, 3814),
+    # the whole 7N6 preview, tumble included, since the gel's time-step erosion (session 5: cells
+    # squashed below a quarter of their length fail, Material.erosion_distortion): 5 720 steps
+    # (9 639 without it, when one sliver cell held the step at 100-220 ns for hundreds of us)
+    ("7n6_918.yaml", "preview", "half", 1.515e-3, 5720),
 ]
 
 
