@@ -25,6 +25,20 @@ STOP_SPEED = 2.0           # m/s: below it the projectile counts as stopped
 MATERIAL_ID_GEL = 0
 
 
+
+def live_projectile_nodes(case) -> np.ndarray:
+    """The projectile's surface nodes the penetration check probes: all of a rigid body's; of a
+    deforming projectile those a live element still holds -- a node whose elements all eroded is
+    debris of the bullet, which the contact lets go (solver/contact/step.py node_is_live), not part
+    of the projectile any more."""
+    nodes = case.contact.projectile_nodes
+    if case.rigid is not None:
+        return nodes
+    m = case.model
+    elements = case.projectile_element_ids
+    live = elements[m.alive[elements] > 0.0]
+    return nodes[np.isin(nodes, m.conn[live])]
+
 class CaseRecorder:
     def __init__(self, case: CaseModel, out_dir: Path, t_end: float):
         self.case = case
@@ -192,17 +206,7 @@ class CaseRecorder:
             self.slow_since = None
 
     def _live_projectile_nodes(self) -> np.ndarray:
-        """The projectile's surface nodes the penetration check probes: all of a rigid body's; of a
-        deforming projectile those a live element still holds -- a node whose elements all eroded
-        is debris of the bullet, which the contact lets go (solver/contact/step.py node_is_live),
-        not part of the projectile any more."""
-        nodes = self.case.contact.projectile_nodes
-        if self.case.rigid is not None:
-            return nodes
-        m = self.case.model
-        elements = self.case.projectile_element_ids
-        live = elements[m.alive[elements] > 0.0]
-        return nodes[np.isin(nodes, m.conn[live])]
+        return live_projectile_nodes(self.case)
 
     def _von_mises(self) -> np.ndarray:
         return self.case.model.von_mises()

@@ -35,9 +35,10 @@ KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
     # pass the penetration gate (were 1 of 8; the 7N6 at 1500 m/s gave 0.42 while the nodes of its
     # eroded elements were counted) and the metals' hourglass marks went (7N6 at 1500 m/s 0.722 ->
     # 0.004, lead sphere 1.45 -> 0.015)
-    ("short_block_exit", "small", "hourglass"): _HG.format(0.138, " in the gel"),
+    # (session 5, with the gel's time-step erosion: short block 0.138 -> 0.136, 2 ms 0.194 -> 0.191)
+    ("short_block_exit", "small", "hourglass"): _HG.format(0.136, " in the gel"),
     ("graded_ar10", "small", "hourglass"): _HG.format(0.203, " in the gel"),
-    ("long_2ms", "small", "hourglass"): _HG.format(0.194, " in the gel"),
+    ("long_2ms", "small", "hourglass"): _HG.format(0.191, " in the gel"),
     # full variants, re-measured 2026-12-16 (session 4, same code; lead sphere 18 s, graded 5 s, 2 ms
     # 160 s, short block 16 s): graded 0.067, 2 ms 0.012, short block 0.058, lead sphere 0.008 (live
     # nodes; 0.488 counting its eroded elements' nodes) pass the penetration gate (were 0.426, 0.215,

@@ -27,6 +27,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import hard_cases  # noqa: E402
 from solver.analysis.penetration import deepest_inside  # noqa: E402
 from solver.builder import build_case  # noqa: E402
+from solver.case_recorder import live_projectile_nodes  # noqa: E402
 from solver.contact.pairs import H_COUNTER, S_OFFSET, S_STAMP, face_is_active  # noqa: E402
 from solver.scene import parse_scene  # noqa: E402
 from solver.simulation import Simulation  # noqa: E402
@@ -63,7 +64,7 @@ def main() -> None:
         x_before = m.x.copy()
         sim.advance(sim.time + 1e-15, chunk_steps=1, max_steps=1)
         step += 1
-        for n in case.contact.projectile_nodes:
+        for n in live_projectile_nodes(case):      # debris of a deforming projectile excluded
             one[0] = n
             depth = deepest_inside(m.x, m.conn, m.vol, m.alive, case.gel_element_ids, one, where)
             e = int(where[1])
