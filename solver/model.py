@@ -72,7 +72,7 @@ class Model:
     bulk_visc_energy: np.ndarray   # [J]
     hourglass_energy: np.ndarray   # [J]
     element_forces: np.ndarray     # (ne,8,3) [N]
-    hourglass_previous: np.ndarray  # (ne,12) last cycle's hourglass mode forces (energy trapezoid)
+    hourglass_previous: np.ndarray  # (ne,24) last cycle's hourglass mode forces (energy trapezoid), then the stiffness form's springs
     bulk_visc_previous: np.ndarray  # (ne,) last cycle's bulk viscosity q [Pa] (energy trapezoid)
     # Gauss-point state of the selective-reduced elements (solver/kernels/hex8_selective.py):
     # element e's points are row integration_point_slot[e] (-1: a one-point element); the
@@ -210,7 +210,7 @@ def build_model(nodes: np.ndarray, elements: np.ndarray, element_material: np.nd
         temperature=temperature, alive=np.ones(n_elements),
         bulk_visc_energy=np.zeros(n_elements), hourglass_energy=np.zeros(n_elements),
         element_forces=np.zeros((n_elements, 8, 3)),
-        hourglass_previous=np.zeros((n_elements, 12)), bulk_visc_previous=np.zeros(n_elements),
+        hourglass_previous=np.zeros((n_elements, 24)), bulk_visc_previous=np.zeros(n_elements),
         integration_point_slot=slot, ip_dev_stress=np.zeros((int(selective.sum()), 8, 6)),
         ip_plastic_strain=np.zeros((int(selective.sum()), 8)),
         ip_temperature=np.repeat(temperature[selective][:, None], 8, axis=1),

@@ -10,8 +10,13 @@ middle section" at the same time. We measure, per snapshot:
 * `section_diameter`: the same restricted to the elements that the plane z = z_section cuts (current
   positions), by default the mid-depth section z = L/2.
 
-Distances are measured at element centroids (current positions), so the diameter resolves to about one
-element size and is biased low by up to one element (half an element on each side). Symmetry models need
+The edge of the zone is the iso-surface von Mises = threshold, found as a contour plot finds it: the
+element stresses are averaged to the nodes (over the live gelatin elements around each node) and the
+crossing is interpolated linearly along every element edge whose two nodes lie on either side of the
+threshold; a node at or above the threshold counts as well (a zone that reaches the block's sides).
+The radius is then continuous in the stress field, to a fraction of an element. (Until session 6 the
+largest *centroid* radius of a stressed element was taken: it moved in steps of one element ring, ~8 %
+on preview meshes, which decided several 3 % comparisons of issue #7 by a ring.) Symmetry models need
 no correction: a quarter model's zone of radius r still has diameter 2r.
 
 Default threshold: the seed paper does not state one. We tie it to the gelatin yield stress sigma_0 =
@@ -45,33 +50,74 @@ class StressedZone:
     stressed_elements: int
 
 
+# the 12 edges of a hexahedron (VTK_HEXAHEDRON node order)
+HEX_EDGES = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4),
+                      (0, 4), (1, 5), (2, 6), (3, 7)])
+
+
+def nodal_average(n_nodes: int, elements: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Mean of the element values around each node (NaN where no element of `elements` touches it)."""
+    nodes = elements.ravel()
+    total = np.bincount(nodes, weights=np.repeat(values, elements.shape[1]), minlength=n_nodes)
+    count = np.bincount(nodes, minlength=n_nodes)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return total / count
+
+
+def _zone_edge_points(nodes: np.ndarray, elements: np.ndarray, nodal: np.ndarray, threshold: float) -> np.ndarray:
+    """Points on the iso-surface nodal == threshold along the edges of `elements`, and the nodes at
+    or above it (k, 3)."""
+    a = elements[:, HEX_EDGES[:, 0]].ravel()
+    b = elements[:, HEX_EDGES[:, 1]].ravel()
+    va, vb = nodal[a], nodal[b]
+    crossing = (va >= threshold) != (vb >= threshold)
+    a, b, va, vb = a[crossing], b[crossing], va[crossing], vb[crossing]
+    t = ((threshold - va) / (vb - va))[:, None]
+    points = nodes[a] + t * (nodes[b] - nodes[a])
+    corners = np.unique(elements.ravel())
+    above = corners[nodal[corners] >= threshold]
+    return np.concatenate([points, nodes[above]])
+
+
 def stressed_zone(current_nodes: np.ndarray, elements: np.ndarray, von_mises: np.ndarray,
                   live_gelatin: np.ndarray, z_section: float, threshold: float = DEFAULT_THRESHOLD_PA,
                   z_range: tuple[float, float] | None = None) -> StressedZone:
     """Stressed-zone diameters of one snapshot (see module docstring); lengths in m, stress in Pa.
 
     `live_gelatin` marks elements that are gelatin and alive; `z_range` limits `max_diameter` to
-    centroids with z in [z_range[0], z_range[1]].
+    zone-edge points with z in [z_range[0], z_range[1]]. `stressed_elements` counts the live
+    gelatin elements whose own stress reaches the threshold.
     """
-    stressed = np.flatnonzero(np.asarray(live_gelatin, bool) & (np.asarray(von_mises) >= threshold))
-    if len(stressed) == 0:
+    live = np.flatnonzero(np.asarray(live_gelatin, bool))
+    vm = np.asarray(von_mises, float)
+    n_stressed = int(np.count_nonzero(vm[live] >= threshold))
+    if n_stressed == 0:
         return StressedZone(0.0, float("nan"), 0.0, 0)
-    corners = current_nodes[elements[stressed]]                   # (k, 8, 3)
-    centroids = corners.mean(axis=1)
-    r = radial_distance(centroids)
+    nodal = nodal_average(len(current_nodes), elements[live], vm[live])
+    # only elements with a node at or above the threshold hold a piece of the zone's edge
+    touched = live[(nodal[elements[live]] >= threshold).any(axis=1)]
+    if len(touched) == 0:      # stressed elements too isolated to lift any node average to the threshold
+        return StressedZone(0.0, float("nan"), 0.0, n_stressed)
+    points = _zone_edge_points(current_nodes, elements[touched], nodal, threshold)
+    r = radial_distance(points)
 
-    in_range = np.ones(len(stressed), bool)
+    in_range = np.ones(len(points), bool)
     if z_range is not None:
-        in_range = (centroids[:, 2] >= z_range[0]) & (centroids[:, 2] <= z_range[1])
+        in_range = (points[:, 2] >= z_range[0]) & (points[:, 2] <= z_range[1])
     if in_range.any():
         i = np.flatnonzero(in_range)[np.argmax(r[in_range])]
-        max_d, depth = 2.0 * float(r[i]), float(centroids[i, 2])
+        max_d, depth = 2.0 * float(r[i]), float(points[i, 2])
     else:
         max_d, depth = 0.0, float("nan")
 
-    cut = (corners[:, :, 2].min(axis=1) <= z_section) & (corners[:, :, 2].max(axis=1) >= z_section)
-    section_d = 2.0 * float(r[cut].max()) if cut.any() else 0.0
-    return StressedZone(max_d, depth, section_d, int(len(stressed)))
+    # the section z = z_section: the zone's edge inside the elements that the plane cuts
+    corners_z = current_nodes[elements[touched], 2]
+    cut = touched[(corners_z.min(axis=1) <= z_section) & (corners_z.max(axis=1) >= z_section)]
+    section_d = 0.0
+    if len(cut):
+        section_points = _zone_edge_points(current_nodes, elements[cut], nodal, threshold)
+        section_d = 2.0 * float(radial_distance(section_points).max()) if len(section_points) else 0.0
+    return StressedZone(max_d, depth, section_d, n_stressed)
 
 
 @dataclass

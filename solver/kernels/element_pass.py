@@ -22,7 +22,8 @@ import numba
 from numba import prange
 
 from solver.erosion import FIRST_RAMP, next_alive_factor
-from solver.kernels.hex8 import FASTMATH, characteristic_length, viscous_hourglass, volume_gradients
+from solver.kernels.hex8 import (FASTMATH, characteristic_length, hourglass_spring_stiffness, rotate_hourglass_springs,
+                                 viscous_hourglass, volume_gradients)
 from solver.kernels.hex8_selective import selective_reduced_range
 from solver.kernels.scratch import stack_array_3x3, stack_array_3x8
 from solver.materials import params as P
@@ -250,7 +251,14 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
                     c_hourglass = np.sqrt((4.0 / 3.0) * mp[mi, P.SHEAR] / rho)
                 coefficient = (0.25 * hourglass_coef * mp[mi, P.HOURGLASS_SCALE] * rho * c_hourglass
                                * np.cbrt(volume * volume))
-                hourglass_energy[e] += viscous_hourglass(xe, ve, L, coefficient, hg_tensor, hg_node,
+                spring_dt = 0.0
+                if mp[mi, P.HOURGLASS_STIFFNESS] > 0.0:
+                    # FB 1981 stiffness form beside the viscous one: the spring forces turn with the
+                    # element, then grow by k q dt (hex8.viscous_hourglass)
+                    rotate_hourglass_springs(hourglass_previous, e, R00, R01, R02, R10, R11, R12, R20, R21, R22)
+                    spring_dt = hourglass_spring_stiffness(b, volume, mp[mi, P.SHEAR],
+                                                           mp[mi, P.HOURGLASS_STIFFNESS]) * dt_old
+                hourglass_energy[e] += viscous_hourglass(xe, ve, L, coefficient, spring_dt, hg_tensor, hg_node,
                                                          hourglass_previous, e) * dt_old
                 T00 -= hg_tensor[0, 0] * inv_volume; T01 -= hg_tensor[0, 1] * inv_volume
                 T02 -= hg_tensor[0, 2] * inv_volume; T10 -= hg_tensor[1, 0] * inv_volume
@@ -260,7 +268,7 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
             else:
                 for a in range(8):
                     hg_node[0, a] = 0.0; hg_node[1, a] = 0.0; hg_node[2, a] = 0.0
-                for k in range(12):
+                for k in range(24):
                     hourglass_previous[e, k] = 0.0
             for a in range(8):
                 bx = b[0, a]; by = b[1, a]; bz = b[2, a]

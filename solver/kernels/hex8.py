@@ -143,11 +143,13 @@ def _spread_modes(g, i, q0, q1, q2, q3):
 
 
 @numba.njit(fastmath=FASTMATH, cache=True)
-def _mode_row(ve, i, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32,
+def _mode_row(ve, i, L, coefficient, spring_dt, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32,
               previous, e):
     """Velocity row i of viscous_hourglass: q_mi, then P[i, :] and g[i, :]. previous[e, 4i+m]
-    holds the mode force c q_mi of the last cycle and is replaced by this cycle's. Returns
-    (sum_m q_mi^2, sum_m previous_mi q_mi)."""
+    holds the mode force of the last cycle and is replaced by this cycle's; with spring_dt > 0,
+    previous[e, 12 + 4i+m] holds the spring force of the stiffness form (already rotated to this
+    cycle) and grows by spring_dt q_mi. Returns (sum_m q_mi^2, sum_m previous_mi q_mi,
+    sum_m spring_mi q_mi)."""
     h0, h1, h2, h3 = _mode_dots(ve, i)
     Li0 = L[i, 0]; Li1 = L[i, 1]; Li2 = L[i, 2]
     q0 = h0 - (X00 * Li0 + X01 * Li1 + X02 * Li2)
@@ -156,17 +158,53 @@ def _mode_row(ve, i, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X2
     q3 = h3 - (X30 * Li0 + X31 * Li1 + X32 * Li2)
     c0 = coefficient * q0; c1 = coefficient * q1; c2 = coefficient * q2; c3 = coefficient * q3
     k = 4 * i
+    spring_power = 0.0
+    if spring_dt > 0.0:
+        s0 = previous[e, 12 + k] + spring_dt * q0; s1 = previous[e, 13 + k] + spring_dt * q1
+        s2 = previous[e, 14 + k] + spring_dt * q2; s3 = previous[e, 15 + k] + spring_dt * q3
+        previous[e, 12 + k] = s0; previous[e, 13 + k] = s1; previous[e, 14 + k] = s2; previous[e, 15 + k] = s3
+        spring_power = s0 * q0 + s1 * q1 + s2 * q2 + s3 * q3
+        c0 += s0; c1 += s1; c2 += s2; c3 += s3
     cross = previous[e, k] * q0 + previous[e, k + 1] * q1 + previous[e, k + 2] * q2 + previous[e, k + 3] * q3
     previous[e, k] = c0; previous[e, k + 1] = c1; previous[e, k + 2] = c2; previous[e, k + 3] = c3
     P[i, 0] = c0 * X00 + c1 * X10 + c2 * X20 + c3 * X30
     P[i, 1] = c0 * X01 + c1 * X11 + c2 * X21 + c3 * X31
     P[i, 2] = c0 * X02 + c1 * X12 + c2 * X22 + c3 * X32
     _spread_modes(g, i, c0, c1, c2, c3)
-    return q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3, cross
+    return q0 * q0 + q1 * q1 + q2 * q2 + q3 * q3, cross, spring_power
+
+
+@numba.njit(fastmath=FASTMATH, cache=True)
+def rotate_hourglass_springs(previous, e, R00, R01, R02, R10, R11, R12, R20, R21, R22):
+    """Turn the stored spring forces of the stiffness form with the element (Q_m <- R Q_m for each
+    mode m; R the incremental rotation of the stress update), so that a rigid rotation of a
+    loaded element neither creates nor loses hourglass force (objectivity)."""
+    for m in range(4):
+        a = previous[e, 12 + m]; b = previous[e, 16 + m]; c = previous[e, 20 + m]
+        previous[e, 12 + m] = R00 * a + R01 * b + R02 * c
+        previous[e, 16 + m] = R10 * a + R11 * b + R12 * c
+        previous[e, 20 + m] = R20 * a + R21 * b + R22 * c
+
+
+@numba.njit(fastmath=FASTMATH, cache=True)
+def hourglass_spring_stiffness(b, volume, shear_modulus, scale):
+    """Stiffness k [N/m] of each hourglass mode in the stiffness form: scale x the deviatoric
+    stiffness of the fully integrated hex for an isochoric hourglass mode,
+        k = scale * 2G * sum_aj b_aj^2 / (64 V)
+    For a cube of side h this is 0.047 G h; the 2x2x2-integrated element (hex8_selective, elastic)
+    gives 4/3/32 = 0.042 G h for the pure-shear mode-direction pairs of h_1..h_3 (h_1 along x, ...),
+    14/9/32 = 0.049 G h for the other six, and 0.023 G h for h_4. This is the FB 1981 stiffness
+    form, kappa 2 mu b.b / V, with the normalisation of the mode vectors (sum_a h_a^2 = 8) folded in.
+    tests/unit/test_hourglass_stiffness.py holds it against hex8_selective."""
+    bb = 0.0
+    for j in range(3):
+        for a in range(8):
+            bb += b[j, a] * b[j, a]
+    return scale * 2.0 * shear_modulus * bb / (64.0 * volume)
 
 
 @numba.njit(inline="always", fastmath=FASTMATH, cache=True)
-def viscous_hourglass(xe, ve, L, coefficient, P, g, previous, e):
+def viscous_hourglass(xe, ve, L, coefficient, spring_dt, P, g, previous, e):
     """Flanagan-Belytschko viscous hourglass (FB 1981 eq. 3.19-3.21) without forming gamma.
 
     With gamma_ma = h_ma - (1/V) sum_j X_mj b_ja, X_mj = h_m . x_j, and sum_a b_ja v_ia = V L_ij
@@ -180,18 +218,26 @@ def viscous_hourglass(xe, ve, L, coefficient, P, g, previous, e):
     1/2 (f_{n-1} + f_n) . v_{n-1/2}, i.e. 1/2 sum (c_{n-1} q_{n-1} + c q) . q, which is what the
     central-difference kinetic energy sees (a viscous force lags half a step; booking only
     c |q|^2 overstates the dissipation when hourglass modes are damped within a few cycles).
-    `previous` (ne, 12) keeps each element's mode forces c q for the next cycle.
+    `previous` (ne, 24) keeps each element's mode forces for the next cycle (0-11) and, for the
+    stiffness form (spring_dt = k dt > 0, k from hourglass_spring_stiffness), the spring forces
+    Q_mi (12-23), accumulated as Q += k q dt (FB 1981 stiffness form; rotated with the element by
+    rotate_hourglass_springs before this call). The mode force is then c q + Q, and the returned
+    work rate the same trapezoid: for the spring part 1/2 (Q_{n-1} + Q_n) . q, i.e. exactly the
+    change of its stored energy 1/2 Q^2 / k (recoverable: the hourglass energy falls again when a
+    loaded mode springs back).
     """
     X00, X10, X20, X30 = _mode_dots(xe, 0)
     X01, X11, X21, X31 = _mode_dots(xe, 1)
     X02, X12, X22, X32 = _mode_dots(xe, 2)
     # one row i of velocities at a time, with constant i (keeps every index a constant)
-    s0, r0 = _mode_row(ve, 0, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32,
+    s0, r0, k0 = _mode_row(ve, 0, L, coefficient, spring_dt, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32,
                        previous, e)
-    s1, r1 = _mode_row(ve, 1, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32,
+    s1, r1, k1 = _mode_row(ve, 1, L, coefficient, spring_dt, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32,
                        previous, e)
-    s2, r2 = _mode_row(ve, 2, L, coefficient, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32,
+    s2, r2, k2 = _mode_row(ve, 2, L, coefficient, spring_dt, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32,
                        previous, e)
+    if spring_dt > 0.0:
+        return 0.5 * (coefficient * (s0 + s1 + s2) + (k0 + k1 + k2) + (r0 + r1 + r2))
     return 0.5 * (coefficient * (s0 + s1 + s2) + (r0 + r1 + r2))
 
 
@@ -199,7 +245,7 @@ def viscous_hourglass(xe, ve, L, coefficient, P, g, previous, e):
 def add_viscous_hourglass(xe, ve, b, inv_volume, coefficient, fe):
     """Add the viscous hourglass forces of viscous_hourglass to fe (the element pass folds P
     into its stress instead); returns c sum |q|^2 (no previous cycle). For checks and probes."""
-    previous = np.zeros((1, 12))
+    previous = np.zeros((1, 24))
     L = stack_array_3x3()
     P = stack_array_3x3()
     g = stack_array_3x8()
@@ -208,7 +254,7 @@ def add_viscous_hourglass(xe, ve, b, inv_volume, coefficient, fe):
             L[i, j] = 0.0
             for a in range(8):
                 L[i, j] += ve[i, a] * b[j, a] * inv_volume
-    power = 2.0 * viscous_hourglass(xe, ve, L, coefficient, P, g, previous, 0)
+    power = 2.0 * viscous_hourglass(xe, ve, L, coefficient, 0.0, P, g, previous, 0)
     for i in range(3):
         for a in range(8):
             fe[i, a] += inv_volume * (P[i, 0] * b[0, a] + P[i, 1] * b[1, a] + P[i, 2] * b[2, a]) - g[i, a]

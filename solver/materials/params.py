@@ -49,7 +49,8 @@ HOURGLASS_SHEAR = 28   # 1.0: hourglass viscosity scaled by the shear wave speed
 HOURGLASS_SCALE = 29   # factor on the model's hourglass coefficient (Material.hourglass_scale)
 ELEMENT_FORMULATION = 30   # ONE_POINT or SELECTIVE_REDUCED (Material.element_formulation)
 EROSION_DISTORTION = 31    # erode when the time-step length falls below this x its initial one (0: never)
-NPARAM = 32
+HOURGLASS_STIFFNESS = 32   # stiffness-form hourglass springs, x the element's isochoric stiffness (0: none)
+NPARAM = 33
 
 # element formulations (solver/kernels/element_pass.py, solver/kernels/hex8_selective.py)
 ONE_POINT = 0.0            # one-point hex, Flanagan-Belytschko viscous hourglass control
@@ -86,6 +87,7 @@ def pack_material(mat: Material, *, strain_rate: bool = True, thermal_softening:
         row[THERMAL_ON] = 1.0 if thermal_softening and st.m > 0.0 else 0.0
     row[HOURGLASS_SHEAR] = 1.0 if mat.hourglass_wave == "shear" else 0.0
     row[HOURGLASS_SCALE] = mat.hourglass_scale
+    row[HOURGLASS_STIFFNESS] = mat.hourglass_stiffness
     row[ELEMENT_FORMULATION] = SELECTIVE_REDUCED if mat.element_formulation == "selective_reduced" else ONE_POINT
     row[CP] = mat.specific_heat
     row[TAYLOR_QUINNEY] = mat.taylor_quinney if mat.specific_heat > 0 else 0.0

@@ -114,6 +114,11 @@ class Material:
     # hourglass modes (isochoric to first order) only the shear stiffness resists
     hourglass_wave: str = "dilatational"
     hourglass_scale: float = 1.0         # factor on the model's hourglass coefficient for this material
+    # stiffness-form hourglass springs beside the viscous control (FB 1981 stiffness form; LS-DYNA
+    # IHQ=4-5), as a fraction of the fully integrated element's deviatoric stiffness against an
+    # isochoric hourglass mode (solver/kernels/hex8.hourglass_spring_stiffness); 0: viscous only.
+    # A spring stores the mode's energy and gives it back; a viscosity only dissipates it
+    hourglass_stiffness: float = 0.0
     # element formulation of this material's hexes (the one documented place; see ELEMENT_FORMULATIONS)
     element_formulation: str = "one_point"
     description: str = ""
@@ -170,6 +175,10 @@ def validate_material(mat: Material) -> None:
          f"must be 'dilatational' or 'shear' (got {mat.hourglass_wave!r})")
     need(math.isfinite(mat.hourglass_scale) and 0.0 <= mat.hourglass_scale <= 10.0, "hourglass_scale",
          f"must be in [0, 10] (got {mat.hourglass_scale!r})")
+    need(math.isfinite(mat.hourglass_stiffness) and 0.0 <= mat.hourglass_stiffness <= 1.0, "hourglass_stiffness",
+         f"must be in [0, 1] (got {mat.hourglass_stiffness!r})")
+    need(mat.hourglass_stiffness == 0.0 or mat.element_formulation == "one_point", "hourglass_stiffness",
+         "acts on the one-point element only (the selective-reduced hex has no hourglass modes); set it to 0")
     need(mat.erosion_distortion is None or 0.0 < mat.erosion_distortion < 1.0, "erosion_distortion",
          f"must be None or in (0, 1) (got {mat.erosion_distortion!r})")
     need(mat.erosion_distortion is None or mat.element_formulation == "one_point", "erosion_distortion",
@@ -243,10 +252,14 @@ GELATIN_10PCT_4C_CARD = Material(
     # Material.hourglass_wave; with the bulk speed the hourglass work was 2-5x the gel's internal
     # energy and stopped the calibration BB at half its depth (notes on issue #3)
     hourglass_wave="shear",
-    # [A] and a third of the default coefficient: measured on the calibration BB (preview), the
-    # hourglass work fell from 28 % to 12 % of the internal work while the depth moved 3 %
-    # (56.5 -> 58.4 mm): the modes stay controlled, only the numerical dissipation goes
-    hourglass_scale=0.3,
+    # [A] a twentieth of the default viscous coefficient plus stiffness-form springs at a tenth of
+    # the element's own shear stiffness against an isochoric mode (Material.hourglass_stiffness).
+    # The viscosity alone (0.3, sessions 3-5) let hourglass displacement pile up over a long run
+    # (2 ms BB: mean hourglass displacement of the live gel cells 0.24 of their size, 0.44 at 0.1)
+    # and dissipated 0.14-0.20 of the internal work on the small hard cases; with the springs the
+    # modes stay at 0.13-0.14 of the size and the hourglass work is 0.03-0.07 (issue #8 notes)
+    hourglass_scale=0.05,
+    hourglass_stiffness=0.1,
     sources={"card": "Zochowski 2019, 12th Eur. LS-DYNA Conf. (MaterialMap)",
              "eos": "derived from the polynomial card (physics_reference §1b)"},
 )

@@ -35,15 +35,15 @@ KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
     # pass the penetration gate (were 1 of 8; the 7N6 at 1500 m/s gave 0.42 while the nodes of its
     # eroded elements were counted) and the metals' hourglass marks went (7N6 at 1500 m/s 0.722 ->
     # 0.004, lead sphere 1.45 -> 0.015)
-    # (session 5, with the gel's time-step erosion: short block 0.138 -> 0.136, 2 ms 0.194 -> 0.191)
-    ("short_block_exit", "small", "hourglass"): _HG.format(0.136, " in the gel"),
-    ("graded_ar10", "small", "hourglass"): _HG.format(0.203, " in the gel"),
-    ("long_2ms", "small", "hourglass"): _HG.format(0.191, " in the gel"),
+    # (session 5, with the gel's time-step erosion: short block 0.138 -> 0.136, 2 ms 0.194 -> 0.191;
+    # session 6, with the gel's stiffness-form hourglass springs, Material.hourglass_stiffness: short
+    # block 0.136 -> 0.033, graded 0.203 -> 0.037, 2 ms 0.191 -> 0.074: their marks went)
     # full variants, re-measured 2026-12-16 (session 4, same code; lead sphere 18 s, graded 5 s, 2 ms
     # 160 s, short block 16 s): graded 0.067, 2 ms 0.012, short block 0.058, lead sphere 0.008 (live
     # nodes; 0.488 counting its eroded elements' nodes) pass the penetration gate (were 0.426, 0.215,
-    # 0.476, 0.314); the 7N6 at 1500 m/s, oblique, side-on and spinning full variants were not run
-    ("long_2ms", "full", "hourglass"): _HG.format(0.151, " in the gel"),
+    # 0.476, 0.314); the 7N6 at 1500 m/s, oblique, side-on and spinning full variants were not run.
+    # Session 6 (gel hourglass springs, 2 threads): 2 ms hourglass 0.151 -> 0.053 (its mark went), short
+    # block 0.031, graded 0.019, lead sphere 0.005; penetration 0.012 / 0.060 / 0.100 / 0.008
 }
 # thread checks in the default suite: a rigid bullet in a full 3D model (spin, contact, rigid
 # body) and a deformable one (metal plasticity, thousands of steps)

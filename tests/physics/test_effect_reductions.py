@@ -23,7 +23,8 @@ the onset of plastic flow, solver/analysis/stressed_zone.py) instead of the scen
 sides (up to 8 mm, so its diameter moves in 16 mm steps) and, after exit, out to the block's
 sides, where it says more about the block than about the shot (7N6 quarter vs full: 77.8 vs
 82.1 mm). The 20 m/s BB keeps the default 0.22 MPa: its 0.45 MPa zone is the plastic zone around
-a 4 mm dimple, three fine elements across, and its maximum flips by one element ring (8.5 vs
+a 4 mm dimple, three fine elements across, and (with the centroid measure used before session 6)
+its maximum flipped by one element ring (8.5 vs
 9.5 mm for linear vs shock EOS, with identical zone histories up to 165 us), while its 0.22 MPa
 zone (12 mm) lies inside the fine part of the mesh. Headline differences are relative to the
 unreduced model. Every pair runs once per session (cached), each headline is its own test; a headline
@@ -96,29 +97,29 @@ PAIRS = (
 BY_NAME = {p.name: p for p in PAIRS}
 
 # (pair, headline) -> what was measured when it missed 3 % because of a solver shortcoming
-# (preview, 1 thread, 2026-12-16, dc5e19b: rigid-side contact mass = the free face's mass)
+# (preview, 1 thread). Re-measured 2026-12-16 (session 6) with the gel's stiffness-form hourglass
+# springs (solver/reference/materials.py: viscous scale 0.3 -> 0.05, springs 0.1) and the stressed
+# zone measured on the iso-surface of von Mises (solver/analysis/stressed_zone.py, instead of the
+# largest centroid radius): quarter-bb exit +4.0 -> +2.1 % and linear-eos-bb-20 zone +19.6 -> +2.9 %
+# now pass (their marks went), rigid-bb zone +8.9 -> +4.4 %.
 KNOWN_MISSES: dict[tuple[str, str], str] = {
-    # measured 2026-12-16 (session 4) after the contact against rigid projectiles became kinematic
-    # (solver/contact/kinematic.py: no projectile node left in live gel, hard cases and BB pass
-    # the 0.2 gate now) -- with the penalty contact of before, these pairs agreed within 1.1-2.3 %
-    ("quarter-bb", "exit_velocity_m_s"):
-        "measured 82.3 m/s quarter vs 79.1 m/s full (+4.0 %): the full model does not stay symmetric "
-        "(the ball drifts sideways at 0.3-0.5 m/s, 199 gel elements eroded against 4 x 39 in the quarter "
-        "model); with the kinematic contact's sequential sweeps it was +5.3 %, with order-independent "
-        "Jacobi sweeps alone +2.7 % but nodes left 0.22 deep (short block hard case)",
+    ("quarter-7n6", "max_stressed_zone_diameter_mm"):
+        "measured 42.2 mm quarter vs 43.6 mm full (-3.2 %; exit 848.8 vs 839.3 m/s, +1.1 %): the iso-surface "
+        "zone (with the old hourglass control too: 42.2 vs 43.7, -3.4 %); the largest-centroid measure gave "
+        "-2.3 %; the full model's bullet does not stay on the axis after exit",
+    ("rigid-bb", "exit_velocity_m_s"):
+        "measured 79.0 m/s rigid vs 83.3 m/s deformable (-5.2 %; -2.1 % with the viscous-only gel hourglass "
+        "control of session 5): the rigid BB's exit velocity follows the gel's hourglass viscosity (viscous only: "
+        "82.3 m/s at scale 0.3, 79.2 at 0.05; with springs 0.1: 81.4 / 80.1 / 79.0 m/s at scale 0.15 / 0.1 / 0.05) "
+        "while the deformable BB stays at 82.4-84.0 m/s: the rigid body's kinematic contact "
+        "(5.4x larger steps) excites hourglass modes of the gel it touches, which the viscosity used to damp",
     ("rigid-bb", "max_stressed_zone_diameter_mm"):
-        "measured 25.6 mm rigid vs 23.5 mm deformable (+8.9 %; exit velocity 82.3 vs 84.1 m/s agrees, "
-        "-2.1 %): the deformable BB is a selective-reduced steel hex (solver/kernels/hex8_selective.py)",
-    ("linear-eos-bb-20", "max_stressed_zone_diameter_mm"):
-        "measured 11.0 mm linear vs 9.2 mm shock EOS (+19.6 %; depth 4.3 mm both): the zone's maximum "
-        "flips by one element ring (see the module docstring)",
+        "measured 26.0 mm rigid vs 24.9 mm deformable (+4.4 %): see the exit velocity of this pair",
 }
 # the cost and the effect-kept tests: measured as above
-LINEAR_EOS_COST_MISS = ("measured elements x steps 1.004 (2056 x 538 vs 2056 x 536): the linear EOS run took "
-                        "two steps more; the EOS saves per-element cost, not steps")
-SHOCK_EOS_KEPT_MISS = ("measured BB 179.8 m/s exit velocity linear EOS 80.3 vs shock EOS 82.3 m/s (-2.4 %, "
-                       "was -5.9 % with the penalty contact): with the kinematic contact the shock EOS changes "
-                       "the calibration shot's exit velocity by less than 3 %")
+SHOCK_EOS_KEPT_MISS = ("measured BB 179.8 m/s exit velocity linear EOS 78.8 vs shock EOS 79.0 m/s (-0.3 %; session 5 "
+                       "-2.4 %, -5.9 % with the penalty contact): the shock EOS changes the calibration shot's exit "
+                       "velocity by less than 3 %, so keeping it there is not shown to matter")
 
 
 # ---------------------------------------------------------------------------- running
@@ -213,8 +214,7 @@ def test_reduced_model_gives_the_unreduced_headline_within_3_percent(runner, nam
     assert abs(relative_difference(a, b)) <= REL_TOL, message
 
 
-@pytest.mark.parametrize("name", [pytest.param(p.name, marks=[pytest.mark.xfail(strict=True, reason=LINEAR_EOS_COST_MISS)])
-                                  if p.name == "linear-eos-bb-20" else p.name for p in PAIRS])
+@pytest.mark.parametrize("name", [p.name for p in PAIRS])
 def test_reduced_model_is_cheaper(runner, name):
     pair = BY_NAME[name]
     reduced, full = runner.pair(pair)

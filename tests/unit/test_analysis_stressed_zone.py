@@ -34,10 +34,17 @@ def test_cylinder_of_known_radius_gives_its_diameter():
     assert zone.section_diameter == pytest.approx(24e-3, abs=H)
 
 
+def smooth_field(nodes, elements, radius_of_z):
+    """von Mises = threshold x radius(z) / r: the zone's edge is exactly the surface r = radius(z)."""
+    c = centroids(nodes, elements)
+    r = np.maximum(np.hypot(c[:, 0], c[:, 1]), 1e-4)
+    return DEFAULT_THRESHOLD_PA * radius_of_z(c[:, 2]) / r
+
+
 def test_cone_max_and_mid_section_and_depth_range():
     """Zone radius 5 mm + 0.25 z: widest at the back, 2 x 12.5 mm at mid-depth."""
     nodes, elements = quarter_model()
-    vm = field(nodes, elements, lambda z: 5e-3 + 0.25 * z)
+    vm = smooth_field(nodes, elements, lambda z: 5e-3 + 0.25 * z)
     live = np.ones(len(elements), bool)
     zone = stressed_zone(nodes, elements, vm, live, z_section=LENGTH / 2)
     assert zone.max_diameter == pytest.approx(2 * (5e-3 + 0.25 * LENGTH), abs=H)
@@ -60,7 +67,7 @@ def test_dead_and_bullet_elements_and_below_threshold_are_ignored():
 
 def test_history_uses_current_positions_and_ratio_at_time():
     nodes, elements = quarter_model()
-    vm = field(nodes, elements, lambda z: np.full_like(z, 10e-3))
+    vm = smooth_field(nodes, elements, lambda z: np.full_like(z, 10e-3))
     alive = np.ones(len(elements), bool)
     grow = nodes * np.array([0.5, 0.5, 0.0])          # material moved outward: x, y scaled by 1.5
     history = stressed_zone_history([0.0, 1e-4], [(np.zeros_like(nodes), vm, alive), (grow, vm, alive)],
@@ -69,3 +76,30 @@ def test_history_uses_current_positions_and_ratio_at_time():
     np.testing.assert_allclose(history.max_diameter, [20e-3, 30e-3], atol=1.5 * H)
     np.testing.assert_allclose(history.section_diameter, history.max_diameter)
     assert ratio_at_time([0, 1], [1.25, 2.5], [0, 1], [1.0, 2.0], 0.5) == pytest.approx(1.25)
+
+
+@pytest.mark.parametrize("radius", [9.3e-3, 9.55e-3, 9.8e-3, 10.05e-3, 12.7e-3])
+def test_smooth_field_gives_its_iso_radius_to_a_fraction_of_an_element(radius):
+    """von Mises = threshold x radius / r (a cavity-expansion-like decay): the zone's edge is the
+    circle r = radius wherever it lies between the grid lines; the old centroid measure moved in
+    steps of one element (1 mm here), the iso-surface must follow within 0.25 element."""
+    nodes, elements = quarter_model()
+    c = centroids(nodes, elements)
+    r = np.maximum(np.hypot(c[:, 0], c[:, 1]), 1e-4)
+    vm = DEFAULT_THRESHOLD_PA * radius / r
+    zone = stressed_zone(nodes, elements, vm, np.ones(len(elements), bool), z_section=LENGTH / 2)
+    assert zone.max_diameter == pytest.approx(2 * radius, abs=0.5 * H)
+    assert zone.section_diameter == pytest.approx(2 * radius, abs=0.5 * H)
+
+
+def test_zone_edge_moves_continuously_with_the_field():
+    # a 0.25-element change of the zone's radius moves the measured diameter by about twice that, in
+    # the right direction (no one-ring steps)
+    nodes, elements = quarter_model()
+    c = centroids(nodes, elements)
+    r = np.maximum(np.hypot(c[:, 0], c[:, 1]), 1e-4)
+    live = np.ones(len(elements), bool)
+    diameters = [stressed_zone(nodes, elements, DEFAULT_THRESHOLD_PA * radius / r, live, LENGTH / 2).max_diameter
+                 for radius in (10.0e-3, 10.25e-3, 10.5e-3, 10.75e-3, 11.0e-3)]
+    steps = np.diff(diameters)
+    assert (steps > 0.2 * H).all() and (steps < 0.8 * H).all(), steps
