@@ -132,7 +132,11 @@ def stable_time_step(scene: Scene, preset_name: str, rigid: bool, finest: float,
     shock_speed = GEL_C0 + GEL_S * 0.5 * v               # compressed gel near the nose
     dt = preset.time_step_safety * cell / shock_speed
     if v > 0.0:
-        dt = min(dt, CONTACT_STEP_FRACTION * cell / v)
+        # the solver's contact limit is on the undeformed fine size (ContactSet.min_target_size,
+        # solver/contact/step.py), not on the thinned cells: with the thinned size the model put the
+        # 7N6 preview's first 0.3 ms at 166 ns steps, where the run took 270-350 ns (gel-limited,
+        # contact limit 520 ns; session 6)
+        dt = min(dt, CONTACT_STEP_FRACTION * finest / v)
     if not rigid:
         size = info.diameter / (2.0 * preset.projectile_elements_per_radius) * 0.3   # thin jacket and nose
         dt = min(dt, preset.time_step_safety * size / STEEL_WAVE_SPEED)

@@ -12,24 +12,21 @@ from solver.scene import parse_scene
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 # (scene file, preset, model extent, end time [s], steps of the recorded run): runs of
-# 2026-12-16 on the project machine (README "What accuracy costs"). The first 7N6 row is its
-# nose-first phase (a run cut at 0.86 ms); the deforming V-MAX is still under-predicted (see the
-# README), not asserted here. The preview rows were recorded with the
-# penalty contact of before session 4; the BB standard row with the kinematic contact (session 4:
-# 13 840 steps, where the penalty contact took 11 447 and the model predicts 11 645, -16 %: the
-# contact's cells are crushed differently; a strict xfail until the model follows)
-_KINEMATIC_MISS = pytest.mark.xfail(strict=True, reason="BB standard with the kinematic contact: 13 840 steps "
-                                    "recorded, 11 645 predicted (-16 %)")
+# 2026-12-16 on the project machine (README "What accuracy costs"), re-recorded in session 6 with the
+# gel's hourglass springs (Material.hourglass_stiffness: the cells lining the channel distort less, so
+# every run takes fewer steps: BB preview 4 372 -> 4 760, BB standard 13 840 -> 10 482, 7N6 preview at
+# 0.86 ms 3 814 -> 3 135, at 1.515 ms 5 720 -> 5 033). The 7N6 rows are its nose-first phase (a run cut
+# at 0.86 ms) and the whole preview run, tumble included. The deforming V-MAX is still under-predicted
+# (see the README), not asserted here. The BB standard row is over-predicted by 11 % (11 644 vs 10 482;
+# it was under-predicted by 16 % before the springs): a strict xfail until the model follows.
+_STANDARD_MISS = pytest.mark.xfail(strict=True, reason="BB standard with the gel's hourglass springs: 10 482 steps "
+                                   "recorded, 11 644 predicted (+11 %)")
 RECORDED = [
-    ("bb_calibration.yaml", "preview", "quarter", 1.626e-3, 4372),
-    pytest.param("bb_calibration.yaml", "standard", "quarter", 1.626e-3, 13840, marks=_KINEMATIC_MISS),
-    ("7n6_918.yaml", "preview", "half", 0.86e-3, 3814),
-    # the whole 7N6 preview, tumble included, since the gel's time-step erosion (session 5: cells
-    # squashed below a quarter of their length fail, Material.erosion_distortion): 5 720 steps
-    # (9 639 without it, when one sliver cell held the step at 100-220 ns for hundreds of us)
-    ("7n6_918.yaml", "preview", "half", 1.515e-3, 5720),
+    ("bb_calibration.yaml", "preview", "quarter", 1.626e-3, 4760),
+    pytest.param("bb_calibration.yaml", "standard", "quarter", 1.626e-3, 10482, marks=_STANDARD_MISS),
+    ("7n6_918.yaml", "preview", "half", 0.86e-3, 3135),
+    ("7n6_918.yaml", "preview", "half", 1.515e-3, 5033),
 ]
-
 
 def _scene(name):
     with open(EXAMPLES / name) as f:
