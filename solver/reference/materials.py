@@ -257,7 +257,7 @@ GELATIN_10PCT_4C_CARD = Material(
     # The viscosity alone (0.3, sessions 3-5) let hourglass displacement pile up over a long run
     # (2 ms BB: mean hourglass displacement of the live gel cells 0.24 of their size, 0.44 at 0.1)
     # and dissipated 0.14-0.20 of the internal work on the small hard cases; with the springs the
-    # modes stay at 0.13-0.14 of the size and the hourglass work is 0.03-0.07 (issue #8 notes)
+    # modes stay at 0.17 of the size and the hourglass work is 0.03-0.07 (issue #8 notes)
     hourglass_scale=0.05,
     hourglass_stiffness=0.1,
     sources={"card": "Zochowski 2019, 12th Eur. LS-DYNA Conf. (MaterialMap)",
