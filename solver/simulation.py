@@ -20,7 +20,7 @@ from solver.errors import Cancelled, CaseError
 from solver.kernels.cycle import (CONTACT_DT, KINETIC_NOW, MAX_PENETRATION, N_WORK, STATUS_DT_COLLAPSE,
                                   STATUS_NONFINITE, STATUS_OK, WORK_CONTACT, WORK_EXTERNAL, WORK_WALL,
                                   energy_sums, run_cycles)
-from solver.kernels.element_pass import CHUNK
+from solver.kernels.element_pass import CHUNK, element_pass
 from solver.kernels.node_pass import N_SUMS, NODE_CHUNK
 from solver.contact.pairs import N_PAIR_COLUMNS, N_STATE_COLUMNS, new_contact_state
 from solver.contact.step import SEARCH_BUILDS, new_search_state
@@ -172,6 +172,18 @@ class Simulation:
         assert status == STATUS_OK
         if self.contact is not None and self._contact_stats[3] > 0:
             raise RuntimeError("contact search buffers overflowed: too many faces near the projectile")
+
+    def element_pass_only(self, dt_old: float) -> None:
+        """One element pass on the model's current state and nothing else (no node update, contact
+        or time-step choice): for checks that drive the kernels step by step with prescribed
+        motions (solver/verify/cases.py, the element unit tests). dt_old: the step that ended at
+        the current configuration (0 for the initial stress)."""
+        m = self.model
+        element_pass(m.x, m.v, m.conn, m.material, m.mat_params, m.vol0, m.length0, m.vol, m.dev_stress, m.pressure,
+                     m.plastic_strain, m.energy, m.temperature, m.alive, m.bulk_visc_energy, m.hourglass_energy,
+                     m.element_forces, m.hourglass_previous, m.bulk_visc_previous, dt_old, m.hourglass_coef,
+                     m.q_quadratic, m.q_linear, self.chunk_dt, self.chunk_dt_element, self.chunk_died,
+                     m.integration_point_arrays())
 
     def _nonfinite_origin(self) -> str:
         """Where the non-finite values are: each step a NaN spreads from its node one element

@@ -16,7 +16,7 @@ import numpy as np
 
 from solver.mesh.block import box
 from solver.mesh.revolve import cylinder
-from solver.model import ALL_DOFS, X_DOF, Y_DOF, Z_DOF, build_model
+from solver.model import ALL_DOFS, Z_DOF, build_model
 from solver.reference.materials import (GELATIN_10PCT_4C, STEEL_1006, STEEL_42CRMO4, STEEL_ELASTIC,
                                         Elastic, LinearEOS, Material)
 from solver.simulation import Simulation
@@ -170,28 +170,19 @@ def rigid_rotation() -> list[VerifyResult]:
     # The element pass must see the velocity of the interval that ended at the current
     # configuration and the node pass the next chord, so the kernels are called directly with
     # the exact chord velocities in between (x_n = R(t_n) X to round-off at every step).
-    from solver.kernels.element_pass import element_pass
     from solver.kernels.node_pass import node_pass
     sim = Simulation(model, dt_cap=dt, max_energy_error=None)
     forces = model.element_forces.reshape(-1, 3)
     m = model
     for step in range(n_steps):
         dt_old = dt if step > 0 else 0.0     # the initial stress is the stress at t = 0
-        element_pass(m.x, m.v, m.conn, m.material, m.mat_params, m.vol0, m.length0, m.vol, m.dev_stress, m.pressure,
-                     m.plastic_strain, m.energy, m.temperature, m.alive, m.bulk_visc_energy, m.hourglass_energy,
-                     m.element_forces, m.hourglass_previous, m.bulk_visc_previous, dt_old, m.hourglass_coef, m.q_quadratic, m.q_linear,
-                     sim.chunk_dt, sim.chunk_dt_element, sim.chunk_died,
-                     m.integration_point_arrays())
+        sim.element_pass_only(dt_old)
         target = centre + X @ rotation(total * (step + 1) / n_steps).T
         m.v[:] = (target - m.x) / dt
         node_pass(m.x, m.v, m.mass, m.constrained, forces, m.node_slot_ptr, m.node_slots, m.external_force,
                   dt, dt, False, 0.0, sim.chunk_sums)
     # one more element pass brings the stress to the final configuration
-    element_pass(m.x, m.v, m.conn, m.material, m.mat_params, m.vol0, m.length0, m.vol, m.dev_stress, m.pressure,
-                 m.plastic_strain, m.energy, m.temperature, m.alive, m.bulk_visc_energy, m.hourglass_energy,
-                 m.element_forces, m.hourglass_previous, m.bulk_visc_previous, dt, m.hourglass_coef, m.q_quadratic, m.q_linear,
-                 sim.chunk_dt, sim.chunk_dt_element, sim.chunk_died,
-                 m.integration_point_arrays())
+    sim.element_pass_only(dt)
     R = rotation(total)
     S0 = _tensor(s0)
     expected = R @ S0 @ R.T

@@ -84,9 +84,7 @@ def test_smooth_field_gives_its_iso_radius_to_a_fraction_of_an_element(radius):
     circle r = radius wherever it lies between the grid lines; the old centroid measure moved in
     steps of one element (1 mm here), the iso-surface must follow within 0.25 element."""
     nodes, elements = quarter_model()
-    c = centroids(nodes, elements)
-    r = np.maximum(np.hypot(c[:, 0], c[:, 1]), 1e-4)
-    vm = DEFAULT_THRESHOLD_PA * radius / r
+    vm = smooth_field(nodes, elements, lambda z: np.full_like(z, radius))
     zone = stressed_zone(nodes, elements, vm, np.ones(len(elements), bool), z_section=LENGTH / 2)
     assert zone.max_diameter == pytest.approx(2 * radius, abs=0.5 * H)
     assert zone.section_diameter == pytest.approx(2 * radius, abs=0.5 * H)
@@ -96,10 +94,9 @@ def test_zone_edge_moves_continuously_with_the_field():
     # a 0.25-element change of the zone's radius moves the measured diameter by about twice that, in
     # the right direction (no one-ring steps)
     nodes, elements = quarter_model()
-    c = centroids(nodes, elements)
-    r = np.maximum(np.hypot(c[:, 0], c[:, 1]), 1e-4)
     live = np.ones(len(elements), bool)
-    diameters = [stressed_zone(nodes, elements, DEFAULT_THRESHOLD_PA * radius / r, live, LENGTH / 2).max_diameter
+    diameters = [stressed_zone(nodes, elements, smooth_field(nodes, elements, lambda z: np.full_like(z, radius)),
+                               live, LENGTH / 2).max_diameter
                  for radius in (10.0e-3, 10.25e-3, 10.5e-3, 10.75e-3, 11.0e-3)]
     steps = np.diff(diameters)
     assert (steps > 0.2 * H).all() and (steps < 0.8 * H).all(), steps

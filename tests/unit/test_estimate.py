@@ -28,6 +28,7 @@ RECORDED = [
     ("7n6_918.yaml", "preview", "half", 1.515e-3, 5033),
 ]
 
+
 def _scene(name):
     with open(EXAMPLES / name) as f:
         return parse_scene(yaml.safe_load(f))

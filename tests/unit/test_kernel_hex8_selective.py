@@ -55,14 +55,8 @@ def _one_block(material, seed=3):
 
 
 def _element_pass(model, dt):
-    from solver.kernels.element_pass import element_pass
     sim = Simulation(model, max_energy_error=None)
-    m = model
-    element_pass(m.x, m.v, m.conn, m.material, m.mat_params, m.vol0, m.length0, m.vol, m.dev_stress, m.pressure,
-                 m.plastic_strain, m.energy, m.temperature, m.alive, m.bulk_visc_energy, m.hourglass_energy,
-                 m.element_forces, m.hourglass_previous, m.bulk_visc_previous, dt, m.hourglass_coef,
-                 m.q_quadratic, m.q_linear, sim.chunk_dt, sim.chunk_dt_element, sim.chunk_died,
-                 m.integration_point_arrays())
+    sim.element_pass_only(dt)
     return sim
 
 
