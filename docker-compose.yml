@@ -49,6 +49,7 @@ services:
     environment:
       <<: *db
       WOUNDSIM_THREADS: ${WOUNDSIM_THREADS:-}
+      WOUNDSIM_SOLVER_NICE: ${WOUNDSIM_SOLVER_NICE:-10}
     volumes:
       - results:/data
     depends_on:

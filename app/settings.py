@@ -10,6 +10,7 @@
 | `WOUNDSIM_MAX_ATTEMPTS` | `3` | how often a case is started before a system failure is final. |
 | `WOUNDSIM_EXECUTOR` | `solver.run:run_case` | `module:function` the worker's solver process runs (signature of `solver.run.run_case`). |
 | `WOUNDSIM_THREADS` | CPU count ÷ solver processes | numba threads per solver process. |
+| `WOUNDSIM_SOLVER_NICE` | `10` | how far each solver process lowers its own CPU priority (`nice`, 0–19): with solvers on every core the API and the workers' lease renewals still get the CPU at once (two solver workers on a 2-core machine, status/results reads at 200 req/s: p99 79 ms at 0, see `benchmarks/service_load.py`). |
 | `WOUNDSIM_POLL_S` | `1.0` | how often an idle worker looks for work. |
 | `WOUNDSIM_LOG_LEVEL` | `INFO` | log level of `woundsim serve` and the workers. |
 """
@@ -24,8 +25,8 @@ from typing import Mapping
 
 # every environment variable the service reads (the deployment test holds docker-compose.yml to this list)
 ENVIRONMENT = ("DATABASE_URL", "WOUNDSIM_DATA_DIR", "WOUNDSIM_TOKENS", "WOUNDSIM_MAX_ELEMENTS", "WOUNDSIM_LEASE_S",
-               "WOUNDSIM_MAX_ATTEMPTS", "WOUNDSIM_EXECUTOR", "WOUNDSIM_THREADS", "WOUNDSIM_POLL_S",
-               "WOUNDSIM_LOG_LEVEL")
+               "WOUNDSIM_MAX_ATTEMPTS", "WOUNDSIM_EXECUTOR", "WOUNDSIM_THREADS", "WOUNDSIM_SOLVER_NICE",
+               "WOUNDSIM_POLL_S", "WOUNDSIM_LOG_LEVEL")
 
 
 def _get(env: Mapping[str, str], name: str) -> str | None:
@@ -89,6 +90,7 @@ class Settings:
     max_attempts: int = 3
     executor: str = "solver.run:run_case"
     threads: int | None = None
+    solver_nice: int = 10
     poll_s: float = 1.0
 
     @property
@@ -120,5 +122,6 @@ class Settings:
             max_attempts=_number(env, "WOUNDSIM_MAX_ATTEMPTS", 3, int, 1),
             executor=executor,
             threads=_number(env, "WOUNDSIM_THREADS", None, int, 1),
+            solver_nice=_number(env, "WOUNDSIM_SOLVER_NICE", 10, int, 0),
             poll_s=_number(env, "WOUNDSIM_POLL_S", 1.0, float, 0.01),
         )

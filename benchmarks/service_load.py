@@ -42,6 +42,11 @@ REPO = Path(__file__).resolve().parent.parent
 TESTS = REPO / "tests" / "service"
 SCENE = {"projectile": "bb-4.5", "impact_velocity_m_s": 179.8, "preset": "preview",
          "block": {"length_mm": 40, "width_mm": 20, "height_mm": 20}, "end_time_ms": 0.05}
+# the cases that keep the workers busy during the measurement: with the real solver the BB
+# calibration shot at `preview` (quarter model, ~22 000 elements, about a minute at 1 thread);
+# the synthetic executor ignores the scene and follows the title's instructions
+RUNNING_SCENE = {"projectile": "bb-4.5", "impact_velocity_m_s": 179.8, "preset": "preview",
+                 "block": {"length_mm": 150, "width_mm": 80, "height_mm": 80}}
 
 sys.path.insert(0, str(TESTS))
 from service_helpers import SERVE, free_port, wait_for as _wait_for  # noqa: E402  (shared with the tests)
@@ -126,8 +131,8 @@ class Service:
         except httpx.HTTPError:
             return False
 
-    def submit(self, title: str) -> str:
-        r = httpx.post(self.base + "/processes/penetration/execution", json={"inputs": {**SCENE, "title": title}},
+    def submit(self, title: str, scene: dict = SCENE) -> str:
+        r = httpx.post(self.base + "/processes/penetration/execution", json={"inputs": {**scene, "title": title}},
                        timeout=30)
         r.raise_for_status()
         return r.json()["jobID"]
@@ -184,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
         wait_for(lambda: all(service.status(j)["status"] == "successful" for j in finished), 120,
                  "the short cases to finish")
         chunks = math.ceil((args.duration + 30) / 0.5)          # outlasts the measurement
-        running = [service.submit(f"chunks={chunks} dt=0.5 running {i}") for i in range(args.workers)]
+        running = [service.submit(f"chunks={chunks} dt=0.5 running {i}", RUNNING_SCENE) for i in range(args.workers)]
         wait_for(lambda: all(service.status(j)["status"] == "running" for j in running), 60,
                  "a case running on every worker")
         status_paths = [f"/jobs/{j}" for j in finished + running]

@@ -2,7 +2,10 @@
 
 An element fails when its equivalent plastic strain reaches the material's critical value
 (0.9 for gelatin) or when its volume inverts; a gel element next to a rigid projectile also fails
-when one of its corners inverts (corner_inverted, checked by the contact, solver/contact/step.py). A failing element's stress is not removed at once:
+when one of its corners inverts (corner_inverted, checked by the contact, solver/contact/step.py),
+and a gel cell flattened to a sliver (Material.erosion_distortion) starts to fail too. A cell
+crushed below Material.erosion_volume_ratio of its volume (past the shock EOS's range) and an
+inverted one die at once; for the others the stress is not removed at once:
 it is scaled by a factor that starts at 0.8 and is multiplied by 0.8 every cycle until it drops
 below 0.1 (about 10 cycles), as OpenRadioss does for failed solids (fail_johnson.F, Ifail_so=1),
 which avoids the force shock of instant deletion. Its nodes keep their mass; the internal energy

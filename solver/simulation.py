@@ -17,13 +17,13 @@ from typing import Callable
 import numpy as np
 
 from solver.errors import Cancelled, CaseError
-from solver.kernels.cycle import (CONTACT_DT, KINETIC_NOW, MAX_PENETRATION, N_WORK, STATUS_DT_COLLAPSE,
-                                  STATUS_NONFINITE, STATUS_OK, WORK_CONTACT, WORK_EXTERNAL, WORK_WALL,
+from solver.kernels.cycle import (CONTACT_DT, KINETIC_NOW, MAX_PENETRATION, N_WORK, STATUS_CONTACT_OVERFLOW,
+                                  STATUS_DT_COLLAPSE, STATUS_NONFINITE, STATUS_OK, WORK_CONTACT, WORK_EXTERNAL, WORK_WALL,
                                   energy_sums, run_cycles)
 from solver.kernels.element_pass import CHUNK, element_pass
 from solver.kernels.node_pass import N_SUMS, NODE_CHUNK
 from solver.contact.pairs import N_PAIR_COLUMNS, N_STATE_COLUMNS, new_contact_state
-from solver.contact.step import SEARCH_BUILDS, new_search_state
+from solver.contact.step import OVERFLOW_NAMES, SEARCH_BUILDS, STAT_TOO_MANY, new_search_state
 from solver.model import Model
 
 
@@ -169,9 +169,11 @@ class Simulation:
             raise WatchdogError(f"non-finite velocity or time step at t = {time * 1e3:.4f} ms, step {self.steps}: "
                                 f"{self._nonfinite_origin()} (last time-step element "
                                 f"{self._element_label(element)})")
+        if status == STATUS_CONTACT_OVERFLOW:
+            what = OVERFLOW_NAMES.get(int(self._contact_stats[STAT_TOO_MANY]), "?")
+            raise WatchdogError(f"contact search buffers overflowed at t = {time * 1e3:.4f} ms, step {self.steps}: "
+                                f"too many {what}")
         assert status == STATUS_OK
-        if self.contact is not None and self._contact_stats[3] > 0:
-            raise RuntimeError("contact search buffers overflowed: too many faces near the projectile")
 
     def element_pass_only(self, dt_old: float) -> None:
         """One element pass on the model's current state and nothing else (no node update, contact

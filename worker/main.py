@@ -226,7 +226,7 @@ class Worker:
         proc = self.ctx.Process(
             target=runner.solver_process, name=f"woundsim-solver-{job_id[:8]}",
             args=(job_id, claim.inputs, str(out_dir), settings.executor, self.threads, send, cancel_event,
-                  os.getpid()))
+                  os.getpid(), settings.solver_nice))
         proc.start()
         send.close()
 

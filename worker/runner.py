@@ -75,8 +75,14 @@ def _plain(value: Any) -> Any:
 
 
 def solver_process(job_id: str, inputs: dict, out_dir: str, executor: str, threads: int,
-                   conn, cancel_event, parent_pid: int) -> None:
+                   conn, cancel_event, parent_pid: int, nice: int = 0) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)          # the supervisor decides when to stop us
+    if nice > 0:
+        # batch work: below the API and the supervisor's lease renewals (Settings.solver_nice)
+        try:
+            os.nice(min(nice, 19))
+        except OSError:
+            pass
     for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[var] = str(threads)                     # before numba/numpy are imported
 

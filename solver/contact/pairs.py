@@ -138,7 +138,11 @@ def _thickness(x, face_nodes, f, sign, cx, cy, cz, nx, ny, nz):
 
 @numba.njit(cache=True)
 def _build_dynamic_grid(x, face_nodes, faces, n_faces, cell, origin_out, dims_out, ptr, ids, cells_of):
-    """Grid of the current bounding boxes of faces[:n_faces]; returns False if too many cells."""
+    """Grid of the current bounding boxes of faces[:n_faces] (each face listed in every cell its box
+    meets, so a point need only look in its own cell, whatever the cell size). `cell` is the size
+    asked for (twice the smallest face); where that grid would not fit its buffers -- a face crushed
+    to a sliver near the projectile asks for cells of micrometres (hard case spin_yaw_5, full block)
+    -- the cell grows by half until it fits. Returns the cell size used, or -1.0 if none fits."""
     lo0 = 1e300; lo1 = 1e300; lo2 = 1e300; hi0 = -1e300; hi1 = -1e300; hi2 = -1e300
     for i in range(n_faces):
         f = faces[i]
@@ -146,34 +150,45 @@ def _build_dynamic_grid(x, face_nodes, faces, n_faces, cell, origin_out, dims_ou
             n = face_nodes[f, k]
             lo0 = min(lo0, x[n, 0]); lo1 = min(lo1, x[n, 1]); lo2 = min(lo2, x[n, 2])
             hi0 = max(hi0, x[n, 0]); hi1 = max(hi1, x[n, 1]); hi2 = max(hi2, x[n, 2])
-    origin_out[0] = lo0 - cell; origin_out[1] = lo1 - cell; origin_out[2] = lo2 - cell
-    dims_out[0] = int((hi0 - lo0) / cell) + 3
-    dims_out[1] = int((hi1 - lo1) / cell) + 3
-    dims_out[2] = int((hi2 - lo2) / cell) + 3
-    ncell = dims_out[0] * dims_out[1] * dims_out[2]
-    if ncell + 1 > ptr.shape[0]:
-        return False
-    for c in range(ncell + 1):
-        ptr[c] = 0
-    # count, then fill (each face into every cell its box overlaps)
     lo = np.empty(3); hi = np.empty(3)
-    total = 0
-    for i in range(n_faces):
-        f = faces[i]
-        for d in range(3):
-            lo[d] = 1e300; hi[d] = -1e300
-        for k in range(4):
-            n = face_nodes[f, k]
+    fits = False
+    for attempt in range(60):
+        if attempt > 0:
+            cell *= 1.5
+        span = max(hi0 - lo0, hi1 - lo1, hi2 - lo2)
+        if not (span / cell < 1e6):
+            continue                  # (also catches a non-finite box: no cell size fits)
+        origin_out[0] = lo0 - cell; origin_out[1] = lo1 - cell; origin_out[2] = lo2 - cell
+        dims_out[0] = int((hi0 - lo0) / cell) + 3
+        dims_out[1] = int((hi1 - lo1) / cell) + 3
+        dims_out[2] = int((hi2 - lo2) / cell) + 3
+        ncell = dims_out[0] * dims_out[1] * dims_out[2]
+        if ncell + 1 > ptr.shape[0]:
+            continue
+        for c in range(ncell + 1):
+            ptr[c] = 0
+        # count, then fill
+        total = 0
+        for i in range(n_faces):
+            f = faces[i]
             for d in range(3):
-                lo[d] = min(lo[d], x[n, d]); hi[d] = max(hi[d], x[n, d])
-        i0, i1, j0, j1, k0, k1 = cell_range(lo, hi, origin_out, cell, dims_out)
-        for a in range(i0, i1 + 1):
-            for b in range(j0, j1 + 1):
-                for c in range(k0, k1 + 1):
-                    ptr[(a * dims_out[1] + b) * dims_out[2] + c + 1] += 1
-                    total += 1
-    if total > ids.shape[0]:
-        return False
+                lo[d] = 1e300; hi[d] = -1e300
+            for k in range(4):
+                n = face_nodes[f, k]
+                for d in range(3):
+                    lo[d] = min(lo[d], x[n, d]); hi[d] = max(hi[d], x[n, d])
+            i0, i1, j0, j1, k0, k1 = cell_range(lo, hi, origin_out, cell, dims_out)
+            for a in range(i0, i1 + 1):
+                for b in range(j0, j1 + 1):
+                    for c in range(k0, k1 + 1):
+                        ptr[(a * dims_out[1] + b) * dims_out[2] + c + 1] += 1
+                        total += 1
+        if total <= ids.shape[0]:
+            fits = True
+            break
+    if not fits:
+        return -1.0
+    ncell = dims_out[0] * dims_out[1] * dims_out[2]
     for c in range(ncell):
         ptr[c + 1] += ptr[c]
     for c in range(ncell):
@@ -193,7 +208,7 @@ def _build_dynamic_grid(x, face_nodes, faces, n_faces, cell, origin_out, dims_ou
                     flat = (a * dims_out[1] + b) * dims_out[2] + c
                     ids[cells_of[flat]] = i
                     cells_of[flat] += 1
-    return True
+    return cell
 
 
 @numba.njit(cache=True)
@@ -205,8 +220,8 @@ def collect_pairs(x, mass, face_nodes, face_sign, masters, n_masters, slaves, n_
     buffer overflowed."""
     if n_masters == 0 or n_slaves == 0:
         return n_pairs
-    ok = _build_dynamic_grid(x, face_nodes, masters, n_masters, grid_cell, origin, dims, ptr, ids, cells_of)
-    if not ok:
+    grid_cell = _build_dynamic_grid(x, face_nodes, masters, n_masters, grid_cell, origin, dims, ptr, ids, cells_of)
+    if grid_cell < 0.0:
         return -1
     weights = np.empty(4)
     normal = np.empty(3)

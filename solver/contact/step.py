@@ -13,6 +13,10 @@ from solver.contact.pairs import _face_geometry, collect_pairs, face_is_active, 
 # stats slots
 STAT_MAX_PENETRATION, STAT_PAIRS, STAT_TOO_MANY = 1, 2, 3   # (0: unused)
 N_STATS = 4
+# what overflowed (stats[STAT_TOO_MANY]; the largest code of a step is kept)
+OVERFLOW_TARGET_FACES, OVERFLOW_PROJECTILE_PAIRS, OVERFLOW_TARGET_NODES, OVERFLOW_TARGET_PAIRS = 1.0, 2.0, 3.0, 4.0
+OVERFLOW_NAMES = {1: "gel faces near the projectile", 2: "pairs of projectile nodes against gel faces (or their grid)",
+                  3: "gel nodes near the projectile", 4: "pairs of gel nodes against projectile faces (or their grid)"}
 
 
 @numba.njit(inline="always", cache=True)
@@ -103,6 +107,21 @@ def _build_candidates(x, alive, face_nodes, face_owner, face_other, origin, cell
         search[SEARCH_BOX + 3 + d] = near_hi[d]
 
 
+@numba.njit(inline="always", cache=True)
+def _take_master(f, sign, slot, masters, signs, face_nodes, x, v, mass, constrained, element_forces_flat,
+                 node_slot_ptr, node_slots, f_ext, dt_avg, dt, xp):
+    """List face f as master number `slot` (with its side), predict where its nodes go this step
+    and return its size (for the pair grid and the contact time-step limit)."""
+    masters[slot] = f
+    signs[slot] = sign
+    for col in range(face_nodes.shape[1]):
+        if face_nodes[f, col] >= 0:
+            predict_node(face_nodes[f, col], x, v, mass, constrained, element_forces_flat,
+                         node_slot_ptr, node_slots, f_ext, dt_avg, dt, xp)
+    _, _, _, _, _, _, size = _face_geometry(x, face_nodes, f, 1.0)
+    return size
+
+
 @numba.njit(cache=True)
 def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_owner, face_other,
                  target_face_origin, target_face_cell, target_face_dims, target_face_ptr, target_face_ids,
@@ -181,16 +200,11 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
         if not _face_near(x, face_nodes, f, near_lo, near_hi):
             continue
         if n_target >= masters.shape[0]:
-            stats[STAT_TOO_MANY] = 1.0
+            stats[STAT_TOO_MANY] = max(stats[STAT_TOO_MANY], OVERFLOW_TARGET_FACES)
             break
-        masters[n_target] = f
-        signs[n_target] = sign
+        size = _take_master(f, sign, n_target, masters, signs, face_nodes, x, v, mass, constrained,
+                            element_forces_flat, node_slot_ptr, node_slots, f_ext, dt_avg, dt, xp)
         n_target += 1
-        for col in range(face_nodes.shape[1]):
-            if face_nodes[f, col] >= 0:
-                predict_node(face_nodes[f, col], x, v, mass, constrained, element_forces_flat,
-                             node_slot_ptr, node_slots, f_ext, dt_avg, dt, xp)
-        _, _, _, _, _, _, size = _face_geometry(x, face_nodes, f, 1.0)
         min_size = min(min_size, size)
     grid_cell = 2.0 * max(min_size, 1e-6) if n_target > 0 else projectile_radius
     # projectile nodes against target faces
@@ -198,7 +212,7 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
                             n_live_projectile, False, projectile_rigid, 0.5, grid_cell,
                             grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, pairs, 0)
     if n_pairs < 0:
-        stats[STAT_TOO_MANY] = 1.0
+        stats[STAT_TOO_MANY] = max(stats[STAT_TOO_MANY], OVERFLOW_PROJECTILE_PAIRS)
         n_pairs = 0
     # target nodes near the projectile
     n_slaves = 0
@@ -215,7 +229,7 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
                     if not node_is_live(n, node_slot_ptr, node_slots, alive):
                         continue
                     if n_slaves >= slaves.shape[0]:
-                        stats[STAT_TOO_MANY] = 1.0
+                        stats[STAT_TOO_MANY] = max(stats[STAT_TOO_MANY], OVERFLOW_TARGET_NODES)
                         break
                     slaves[n_slaves] = n
                     n_slaves += 1
@@ -230,20 +244,15 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
         sign = face_is_active(f, face_owner, face_other, alive)
         if sign == 0:
             continue
-        masters[n_proj] = f
-        signs[n_proj] = sign
+        size = _take_master(f, sign, n_proj, masters, signs, face_nodes, x, v, mass, constrained,
+                            element_forces_flat, node_slot_ptr, node_slots, f_ext, dt_avg, dt, xp)
         n_proj += 1
-        for col in range(face_nodes.shape[1]):
-            if face_nodes[f, col] >= 0:
-                predict_node(face_nodes[f, col], x, v, mass, constrained, element_forces_flat,
-                             node_slot_ptr, node_slots, f_ext, dt_avg, dt, xp)
-        _, _, _, _, _, _, size = _face_geometry(x, face_nodes, f, 1.0)
         psize = min(psize, size)
     cell2 = max(2.0 * psize, 0.25 * projectile_radius)
     total = collect_pairs(xp, mass, face_nodes, signs, masters, n_proj, slaves, n_slaves, projectile_rigid,
                           False, 0.5, cell2, grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, pairs, n_pairs)
     if total < 0:
-        stats[STAT_TOO_MANY] = 1.0
+        stats[STAT_TOO_MANY] = max(stats[STAT_TOO_MANY], OVERFLOW_TARGET_PAIRS)
         total = n_pairs
     n_touched = solve_pairs(x, xp, v, mass, constrained, face_nodes, pairs, total, n_pairs, friction,
                             dt_old, dt, state, disp, f_ext, touched, 0, touched_flag, stats)

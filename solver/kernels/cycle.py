@@ -12,7 +12,7 @@ import numba
 
 from solver.contact.step import contact_step, contact_work
 from solver.kernels.element_pass import element_pass
-from solver.contact.step import SEARCH_TRAVEL
+from solver.contact.step import SEARCH_TRAVEL, STAT_TOO_MANY
 from solver.kernels.node_pass import (N_SUMS, SUM_EXTERNAL_WORK, SUM_KINETIC, SUM_NONFINITE, SUM_SPEED2_MAX,
                                       SUM_WALL_WORK, node_pass)
 from solver.rigid.body import rigid_update
@@ -27,6 +27,7 @@ STATUS_OK = 0
 STATUS_DT_COLLAPSE = 1
 STATUS_NONFINITE = 2
 STATUS_NO_ELEMENT = 3
+STATUS_CONTACT_OVERFLOW = 4    # a contact buffer overflowed (contact_stats[STAT_TOO_MANY] says which)
 
 
 @numba.njit(cache=True)
@@ -96,6 +97,9 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
             contact_count[0] = n_touched
             work_totals[CONTACT_DT] = dt_limit
             work_totals[MAX_PENETRATION] = max(work_totals[MAX_PENETRATION], contact_stats[1])
+            if contact_stats[STAT_TOO_MANY] > 0.0:
+                # stop on the step it happened (the next contact pass resets the stats)
+                return time, dt_old, steps, STATUS_CONTACT_OVERFLOW, dt_element, died
         node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots, external_force,
                   dt_old, dt_new, wall_on, wall_z, chunk_sums)
         rigid_kinetic = 0.0

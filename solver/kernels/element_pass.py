@@ -221,6 +221,10 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
             pressure[e] = p_new
             energy[e] = energy_new
             vol[e] = volume
+            if volume < mp[mi, P.EROSION_VOLUME] * vol0[e]:
+                # crushed past the EOS's range (Material.erosion_volume_ratio): fails at once, after
+                # its energy took this step's work, so the audit books all it received as eroded
+                factor = 0.0
 
             if factor <= 0.0:
                 alive[e] = 0.0

@@ -104,6 +104,11 @@ class Material:
     # with *CONTROL_TERMINATION DTMIN), measured on the element's own geometry so that a graded
     # mesh's flat cells are judged against their own shape and a shock's compression does not count
     erosion_distortion: float | None = None
+    # erode at once (no ramp) when the element is compressed below this fraction of its initial
+    # volume (None: never); LS-DYNA *MAT_ADD_EROSION VOLEPS. For a shock EOS it marks the end of the
+    # law's range: a cell crushed towards the Us-Up singularity (V/V0 = 1 - 1/s) has a sound speed
+    # that runs away and takes the model's time step with it
+    erosion_volume_ratio: float | None = None
     pressure_cutoff: float | None = None          # most tensile pressure allowed [Pa] (< 0); None: none
     specific_heat: float = 0.0           # c_p [J/(kg·K)], for adiabatic heating
     taylor_quinney: float = 0.9          # fraction of plastic work turned into heat
@@ -183,6 +188,10 @@ def validate_material(mat: Material) -> None:
          f"must be None or in (0, 1) (got {mat.erosion_distortion!r})")
     need(mat.erosion_distortion is None or mat.element_formulation == "one_point", "erosion_distortion",
          "is applied by the one-point element only (solver/kernels/element_pass.py); set it to None")
+    need(mat.erosion_volume_ratio is None or 0.0 < mat.erosion_volume_ratio < 1.0, "erosion_volume_ratio",
+         f"must be None or in (0, 1) (got {mat.erosion_volume_ratio!r})")
+    need(mat.erosion_volume_ratio is None or mat.element_formulation == "one_point", "erosion_volume_ratio",
+         "is applied by the one-point element only (solver/kernels/element_pass.py); set it to None")
     need(mat.element_formulation in ELEMENT_FORMULATIONS, "element_formulation",
          f"must be one of {ELEMENT_FORMULATIONS} (got {mat.element_formulation!r})")
     need(math.isfinite(mat.shear_modulus) and mat.shear_modulus >= 0.0, "shear_modulus",
@@ -244,6 +253,13 @@ GELATIN_10PCT_4C_CARD = Material(
     # reaches FS fails too (time-step erosion, Material.erosion_distortion): 7N6 preview 9 639 -> 5 720
     # steps, BB preview unchanged (never fires), see the README "What accuracy costs"
     erosion_distortion=0.25,
+    # [A] not in the card: a cell crushed below 0.6 of its volume fails at once. The Us-Up law
+    # (c0 1520 m/s, s 2) is singular at V/V0 = 1 - 1/s = 0.5; on its Hugoniot a rigid 1500 m/s
+    # impact (particle speed 1500 m/s) compresses the gel to V/V0 = 1 - up/Us = 0.67, so no shot
+    # this tool accepts reaches 0.6 in a shock: only a cell crushed by the mesh's kinematics does.
+    # Hard case oblique_45 (full block): a graded cell by the nose went from 0.74 to 0.54 in 8 steps
+    # of its erosion ramp, its pressure from 2.6 to 196 GPa and the time step from 139 to 7.6 ns
+    erosion_volume_ratio=0.6,
     # [C] Zochowski PC = 0.014 MPa, a tensile cutoff: LS-DYNA expects it negative (§1c note).
     pressure_cutoff=-0.014e6,
     specific_heat=0.0, taylor_quinney=0.0,   # no thermal model for gelatin (isothermal)

@@ -44,6 +44,11 @@ KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
     # 0.476, 0.314); the 7N6 at 1500 m/s, oblique, side-on and spinning full variants were not run.
     # Session 6 (gel hourglass springs, 2 threads): 2 ms hourglass 0.151 -> 0.053 (its mark went), short
     # block 0.031, graded 0.019, lead sphere 0.005; penetration 0.012 / 0.060 / 0.100 / 0.008
+    # Session 7, the other four full variants, all gates pass (1 thread): 7N6 at 1500 m/s HG 0.004,
+    # penetration 0.007, balance 0.05 %, dt >= 19 % (51 294 steps, 1435 s); oblique 0.038 / 0.122 / 0.36 % /
+    # 15 % (378 s) once the gel's crush erosion stopped a crushed cell from collapsing the step (watchdog
+    # at 12 us before); spinning 0.020 / 0.117 / 0.63 % / 14 % (865 s) once the contact's master-face grid
+    # grew its cell instead of overflowing; side-on (session 6) 0.028 / 0.086 / 0.41 % / 22 %
 }
 # thread checks in the default suite: a rigid bullet in a full 3D model (spin, contact, rigid
 # body) and a deformable one (metal plasticity, thousands of steps)

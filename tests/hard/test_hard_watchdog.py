@@ -15,10 +15,10 @@ from solver.reference.materials import GELATIN_10PCT_4C
 from solver.simulation import Simulation, WatchdogError
 
 
-def _running_box(**simulation_options):
+def _running_box(material=GELATIN_10PCT_4C, **simulation_options):
     """A 6 mm gel cube, 1 mm elements, squeezed against its fixed base at 20 m/s, 20 steps in."""
     mesh = box(6, 6, 6, 6e-3, 6e-3, 6e-3)
-    model = build_model(mesh.nodes, mesh.elements, np.zeros(len(mesh.elements), np.int32), [GELATIN_10PCT_4C])
+    model = build_model(mesh.nodes, mesh.elements, np.zeros(len(mesh.elements), np.int32), [material])
     model.set_velocity(np.arange(model.n_nodes), (0.0, 0.0, -20.0))
     model.fix(mesh.node_sets["zmin"])
     sim = Simulation(model, **simulation_options)
@@ -60,7 +60,11 @@ def test_a_nan_velocity_is_reported_where_it_is():
 
 
 def test_a_crushed_element_collapses_the_time_step_and_is_named():
-    model, sim = _running_box(max_energy_error=None)
+    # the gel card erodes a cell crushed below 0.6 of its volume at once (Material.
+    # erosion_volume_ratio, tests/unit/test_erosion_volume.py); the watchdog is what stops a run
+    # where no erosion criterion catches the crushed element, so the criterion is off here
+    gel = GELATIN_10PCT_4C.with_(name="gel-no-crush-erosion", erosion_volume_ratio=None)
+    model, sim = _running_box(gel, max_energy_error=None)
     e = 93                                         # an inner element (2nd layer)
     n = model.conn[e]
     # its top face pressed onto its bottom face: 5 % of its height left
@@ -71,6 +75,18 @@ def test_a_crushed_element_collapses_the_time_step_and_is_named():
     assert "time step collapsed below 1%" in message and "initial value" in message, message
     assert _named_element(message) == int(model.original_element[e]), message
     assert "crushed or distorted" in message
+
+
+def test_the_gel_card_erodes_the_crushed_element_instead():
+    model, sim = _running_box(max_energy_error=None)
+    e = 93
+    n = model.conn[e]
+    model.x[n[4:]] = model.x[n[:4]] + 0.05 * (model.x[n[4:]] - model.x[n[:4]])
+    sim.advance(sim.time + 5e-6)                    # runs through
+    assert model.alive[e] == 0.0
+    # far above the watchdog's 1 % floor: the neighbours stretched by the moved nodes set the step
+    # (0.46 of the initial one when this was written)
+    assert sim.dt >= 0.2 * sim.dt_initial
 
 
 def test_energy_growth_stops_the_run_and_says_so():

@@ -111,8 +111,11 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "measured 79.0 m/s rigid vs 83.3 m/s deformable (-5.2 %; -2.1 % with the viscous-only gel hourglass "
         "control of session 5): the rigid BB's exit velocity follows the gel's hourglass viscosity (viscous only: "
         "82.3 m/s at scale 0.3, 79.2 at 0.05; with springs 0.1: 81.4 / 80.1 / 79.0 m/s at scale 0.15 / 0.1 / 0.05) "
-        "while the deformable BB stays at 82.4-84.0 m/s: the rigid body's kinematic contact "
-        "(5.4x larger steps) excites hourglass modes of the gel it touches, which the viscosity used to damp",
+        "while the deformable BB stays at 82.4-84.0 m/s. Not the time step (session 7): with both runs' step capped "
+        "at 50 ns (6 987 steps each) rigid 79.6 vs deformable 83.8 m/s (-5.0 %); rigid at 200 / 100 ns caps 81.4 / "
+        "78.8 m/s. The contact is: it dissipates 0.553 J against the rigid ball and 0.207 J against the deformable "
+        "one (whole body, at exit; bullet kinetic energy 1.187 vs 1.318 J), the rigid pairs resolving each "
+        "penetration on the gel node alone where the deformable ones share it with the ball's surface nodes",
     ("rigid-bb", "max_stressed_zone_diameter_mm"):
         "measured 26.0 mm rigid vs 24.9 mm deformable (+4.4 %): see the exit velocity of this pair",
 }

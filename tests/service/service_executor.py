@@ -57,7 +57,7 @@ def run(scene, out_dir: Path, progress, should_cancel, threads: int) -> dict:
     opts = _options(scene.title)
     chunks, dt, fail = int(opts["chunks"]), float(opts["dt"]), opts["fail"]
     first_attempt = out_dir.name.startswith("attempt-1-")
-    _record("start", out_dir, threads=threads, numba_threads=os.environ.get("NUMBA_NUM_THREADS"))
+    _record("start", out_dir, threads=threads, numba_threads=os.environ.get("NUMBA_NUM_THREADS"), nice=os.nice(0))
     speed = scene.impact_velocity_m_s
     for i in range(chunks):
         if should_cancel():

@@ -556,6 +556,10 @@ def test_plain_tokens_get_a_stable_owner_name(tmp_path):
             _parse_tokens(bad)
     with pytest.raises(SettingsError):
         Settings.from_env({"WOUNDSIM_LEASE_S": "soon"}, data_dir=tmp_path)
+    assert Settings.from_env({}, data_dir=tmp_path).solver_nice == 10
+    assert Settings.from_env({"WOUNDSIM_SOLVER_NICE": "0"}, data_dir=tmp_path).solver_nice == 0
+    with pytest.raises(SettingsError, match="WOUNDSIM_SOLVER_NICE"):
+        Settings.from_env({"WOUNDSIM_SOLVER_NICE": "-5"}, data_dir=tmp_path)
 
 
 # ---- the API process stays light ------------------------------------------------------------------

@@ -83,6 +83,8 @@ def test_four_workers_run_200_cases_none_twice(settings, tmp_path, worker_procs,
         by_worker[r["worker"]] = by_worker.get(r["worker"], 0) + 1
     assert len(by_worker) >= 2
     assert all(ev["numba_threads"] == "1" for ev in events if ev["event"] == "start")
+    # the solver processes run below the API and the supervisors (WOUNDSIM_SOLVER_NICE, default 10)
+    assert all(ev["nice"] >= os.nice(0) + 10 for ev in events if ev["event"] == "start")
     with capsys.disabled():
         print(f"\n  [{e.dialect.name}] 200 cases by 4 workers (a spawned solver process each): {dt:.1f} s, "
               f"{200 / dt:.1f} cases/s, split {sorted(by_worker.values())}")
