@@ -22,11 +22,18 @@ from solver.scene import Scene
 COLUMNS = ("preset", "elements", "steps", "wall_s", "predicted_s", "depth_mm", "exit_velocity_m_s", "error_pct")
 
 
-def _headline_value(headline: dict) -> tuple[float, str]:
-    """The number a preset is judged on: exit velocity if the projectile exits, else depth."""
-    if headline.get("exited"):
-        return float(headline["exit_velocity_m_s"]), "exit velocity"
-    return float(headline.get("depth_of_penetration_mm") or headline.get("max_depth_mm") or 0.0), "depth"
+def _judged_on(headline: dict) -> str:
+    """What the presets are judged on, from the finest run: exit velocity if it exits, else depth."""
+    return "exit velocity" if headline.get("exited") else "depth"
+
+
+def _headline_value(headline: dict, kind: str) -> float | None:
+    """A run's value of `kind`; None where it has none (a coarse run that does not exit while the
+    finest does: its error is not a number, and comparing its depth in mm with an exit velocity in
+    m/s would be one -- the 7N6 preview was once reported 125.7 % off that way)."""
+    if kind == "exit velocity":
+        return float(headline["exit_velocity_m_s"]) if headline.get("exited") else None
+    return float(headline.get("depth_of_penetration_mm") or headline.get("max_depth_mm") or 0.0)
 
 
 def richardson(values: list[float], sizes: list[float]) -> float | None:
@@ -62,16 +69,16 @@ def accuracy_study(scene: Scene, presets: list[str], out: Path, threads: int | N
         rows.append({"preset": name, "elements": summary["model"]["elements"], "steps": summary["timings"]["steps"],
                      "wall_s": round(wall, 2), "predicted_s": round(predicted["predicted_wall_s"], 2),
                      "depth_mm": h.get("depth_of_penetration_mm") or h.get("max_depth_mm"),
-                     "exit_velocity_m_s": h.get("exit_velocity_m_s"), "_value": _headline_value(h)})
+                     "exit_velocity_m_s": h.get("exit_velocity_m_s"), "_headline": h})
         sizes.append(summary["model"]["element_size_mm"])
-    values = [r["_value"][0] for r in rows]
-    kind = rows[-1]["_value"][1]
-    extrapolated = richardson(values, sizes)
+    kind = _judged_on(rows[-1]["_headline"])
+    values = [_headline_value(r.pop("_headline"), kind) for r in rows]
+    extrapolated = richardson(values, sizes) if None not in values else None
     reference = extrapolated if extrapolated is not None else values[-1]
     basis = "Richardson extrapolation" if extrapolated is not None else f"finest run ({rows[-1]['preset']})"
-    for r in rows:
-        value = r.pop("_value")[0]
-        r["error_pct"] = round(100.0 * abs(value - reference) / abs(reference), 3) if reference else None
+    for r, value in zip(rows, values):
+        r["error_pct"] = (round(100.0 * abs(value - reference) / abs(reference), 3)
+                          if reference and value is not None else None)
     result = {"rows": rows, "judged_on": kind, "reference": reference, "reference_basis": basis}
     _write(result, out)
     return result
@@ -87,17 +94,21 @@ def _write(result: dict, out: Path) -> None:
              f"({result['reference']:.4g}).", "",
              "| preset | elements | steps | wall [s] | predicted [s] | depth [mm] | exit velocity [m/s] | error [%] |",
              "|---|---|---|---|---|---|---|---|"]
+    def cell(value) -> str:
+        return "–" if value is None else str(value)       # no exit (stopped, or still inside at the end)
+
     for r in rows:
         lines.append(f"| {r['preset']} | {r['elements']:,} | {r['steps']:,} | {r['wall_s']} | {r['predicted_s']} | "
-                     f"{r['depth_mm']} | {r['exit_velocity_m_s']} | {r['error_pct']} |")
+                     f"{cell(r['depth_mm'])} | {cell(r['exit_velocity_m_s'])} | {cell(r['error_pct'])} |")
     (out / "accuracy_study.md").write_text("\n".join(lines) + "\n")
     (out / "accuracy_study.json").write_text(json.dumps(result, indent=1))
     from solver import plots
     fig, ax = plots._axes("What accuracy costs in time", "Wall time (s)", f"Error of the {result['judged_on']} (%)")
-    wall = [r["wall_s"] for r in rows]
-    err = [max(r["error_pct"] or 0.0, 1e-3) for r in rows]
+    judged = [r for r in rows if r["error_pct"] is not None]      # (a run without the value has no error)
+    wall = [r["wall_s"] for r in judged]
+    err = [max(r["error_pct"], 1e-3) for r in judged]
     ax.loglog(wall, err, "o-", lw=2)
-    for r, x, y in zip(rows, wall, err):
+    for r, x, y in zip(judged, wall, err):
         ax.annotate(r["preset"], (x, y), textcoords="offset points", xytext=(6, 6))
     plots.save_figure(fig, out / "accuracy_study")
 
@@ -108,6 +119,7 @@ def format_rows(result: dict) -> str:
     for r in result["rows"]:
         lines.append(f"{r['preset']:10s} {r['elements']:10,d} {r['steps']:8,d} {r['wall_s']:8.1f} {r['predicted_s']:8.1f} "
                      f"{r['depth_mm'] if r['depth_mm'] is not None else '':>9} "
-                     f"{r['exit_velocity_m_s'] if r['exit_velocity_m_s'] is not None else '':>9} {r['error_pct']:>8}")
+                     f"{r['exit_velocity_m_s'] if r['exit_velocity_m_s'] is not None else '':>9} "
+                     f"{r['error_pct'] if r['error_pct'] is not None else '–':>8}")
     lines.append(f"error of the {result['judged_on']} against the {result['reference_basis']}")
     return "\n".join(lines)
