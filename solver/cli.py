@@ -79,12 +79,13 @@ def _verify(args) -> int:
         for r in run_case(name):
             results.append(r)
             if not args.json:
-                tol = f"<= {r.tolerance:.3g}" if r.absolute else f"±{r.tolerance * 100:.3g} %"
+                tol = r.criterion or (f"<= {r.tolerance:.3g}" if r.absolute else f"±{r.tolerance * 100:.3g} %")
                 target = "" if r.absolute else f"{r.target:.6g}"
                 print(f"{r.quantity:30s} {r.measured:14.6g} {target:>12s} {tol:>12s} {r.unit:26s} "
                       f"{'PASS' if r.passed else 'FAIL':4s} {r.wall_s:6.1f}s", flush=True)
     if args.json:
-        keys = ("name", "measured", "target", "tolerance", "unit", "pass", "wall_s", "quantity", "absolute", "detail")
+        keys = ("name", "measured", "target", "tolerance", "unit", "pass", "wall_s", "quantity", "absolute", "criterion",
+                "detail")
         print(json.dumps([{k: r.as_dict()[k] for k in keys} for r in results], indent=2))
     else:
         failed = [r.quantity for r in results if not r.passed]

@@ -35,6 +35,7 @@ class VerifyResult:
     detail: str = ""
     extra: dict = field(default_factory=dict)
     quantity: str = ""          # which measurement of the case (a case may check several)
+    criterion: str = ""         # the pass rule as printed, where it is no "<= tolerance" / "± %" (">= 1.5")
 
     def as_dict(self) -> dict:
         d = asdict(self)

@@ -76,7 +76,7 @@ def bb_velocity_trend() -> list[VerifyResult]:
     rise = min(depths[179.8] - depths[150.0], depths[210.0] - depths[179.8])
     detail = ", ".join(f"{v:g} m/s: {d:.1f} mm" for v, d in depths.items())
     ok = rise > 0.0
-    return [VerifyResult("bb-trend-smallest-rise", rise, 0.0, 0.0, "mm", ok, absolute=True,
+    return [VerifyResult("bb-trend-smallest-rise", rise, 0.0, 0.0, "mm", ok, absolute=True, criterion="> 0",
                          detail="depth must rise monotonically with velocity; " + detail,
                          extra={"depths_mm": {str(k): v for k, v in depths.items()}})]
 
@@ -99,9 +99,9 @@ def n6_918() -> list[VerifyResult]:
         # neck 8-11 cm, each end widened by Fackler's ±25 %: 60-137.5 mm, centre 98.75 mm
         _relative_check("7n6-neck", neck, 98.75, 38.75 / 98.75, "mm", detail=detail),
         VerifyResult("7n6-exits", 1.0 if h["exited"] else 0.0, 1.0, 0.0, "1 = exited", bool(h["exited"]),
-                     absolute=True, detail=detail),
+                     absolute=True, criterion="= 1", detail=detail),
         VerifyResult("7n6-exit-velocity", exit_v, 200.0, 0.0, "m/s (reported beside the seed's ~200)",
-                     bool(h["exited"]), absolute=True, detail="reported, not gated: " + detail),
+                     bool(h["exited"]), absolute=True, criterion="reported", detail="reported, not gated: " + detail),
     ]
     if rigid:
         results.append(_below("7n6-rigid-pressure", rigid["ratio"], 1.0, "peak mean pressure / jacket yield",
@@ -119,8 +119,8 @@ def vmax_918() -> list[VerifyResult]:
     stopped_at = _depth_mm(s) if not h["exited"] else float("inf")
     return [
         _below("v-max-stops-in-first-half", stopped_at, BLOCK_300["length_mm"] / 2, "mm", detail=detail),
-        VerifyResult("v-max-frontal-area", h["frontal_area_ratio"], 1.5, 0.0, "x initial (≥ 1.5)",
-                     bool(h["frontal_area_ratio"] >= 1.5), absolute=True, detail=detail),
+        VerifyResult("v-max-frontal-area", h["frontal_area_ratio"], 1.5, 0.0, "x initial",
+                     bool(h["frontal_area_ratio"] >= 1.5), absolute=True, criterion=">= 1.5", detail=detail),
         *_health("v-max", s),
     ]
 
