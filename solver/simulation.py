@@ -18,8 +18,8 @@ import numpy as np
 
 from solver.errors import Cancelled, CaseError
 from solver.kernels.cycle import (CONTACT_DT, KINETIC_NOW, MAX_PENETRATION, N_WORK, STATUS_CONTACT_OVERFLOW,
-                                  STATUS_DT_COLLAPSE, STATUS_NONFINITE, STATUS_OK, WORK_CONTACT, WORK_EXTERNAL, WORK_WALL,
-                                  energy_sums, run_cycles)
+                                  STATUS_DT_COLLAPSE, STATUS_NONFINITE, STATUS_OK, WORK_CONTACT, WORK_EXTERNAL,
+                                  WORK_WALL, energy_sums, run_cycles)
 from solver.kernels.element_pass import CHUNK, element_pass
 from solver.kernels.node_pass import N_SUMS, NODE_CHUNK
 from solver.contact.pairs import N_PAIR_COLUMNS, N_STATE_COLUMNS, new_contact_state

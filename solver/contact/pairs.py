@@ -136,6 +136,17 @@ def _thickness(x, face_nodes, f, sign, cx, cy, cz, nx, ny, nz):
     return max(h, 0.0)
 
 
+@numba.njit(inline="always", cache=True)
+def _face_box(x, face_nodes, f, lo, hi):
+    """Current bounding box of face f into lo, hi (3,)."""
+    for d in range(3):
+        lo[d] = 1e300; hi[d] = -1e300
+    for k in range(4):
+        n = face_nodes[f, k]
+        for d in range(3):
+            lo[d] = min(lo[d], x[n, d]); hi[d] = max(hi[d], x[n, d])
+
+
 @numba.njit(cache=True)
 def _build_dynamic_grid(x, face_nodes, faces, n_faces, cell, origin_out, dims_out, ptr, ids, cells_of):
     """Grid of the current bounding boxes of faces[:n_faces] (each face listed in every cell its box
@@ -151,11 +162,11 @@ def _build_dynamic_grid(x, face_nodes, faces, n_faces, cell, origin_out, dims_ou
             lo0 = min(lo0, x[n, 0]); lo1 = min(lo1, x[n, 1]); lo2 = min(lo2, x[n, 2])
             hi0 = max(hi0, x[n, 0]); hi1 = max(hi1, x[n, 1]); hi2 = max(hi2, x[n, 2])
     lo = np.empty(3); hi = np.empty(3)
+    span = max(hi0 - lo0, hi1 - lo1, hi2 - lo2)
     fits = False
     for attempt in range(60):
         if attempt > 0:
             cell *= 1.5
-        span = max(hi0 - lo0, hi1 - lo1, hi2 - lo2)
         if not (span / cell < 1e6):
             continue                  # (also catches a non-finite box: no cell size fits)
         origin_out[0] = lo0 - cell; origin_out[1] = lo1 - cell; origin_out[2] = lo2 - cell
@@ -171,12 +182,7 @@ def _build_dynamic_grid(x, face_nodes, faces, n_faces, cell, origin_out, dims_ou
         total = 0
         for i in range(n_faces):
             f = faces[i]
-            for d in range(3):
-                lo[d] = 1e300; hi[d] = -1e300
-            for k in range(4):
-                n = face_nodes[f, k]
-                for d in range(3):
-                    lo[d] = min(lo[d], x[n, d]); hi[d] = max(hi[d], x[n, d])
+            _face_box(x, face_nodes, f, lo, hi)
             i0, i1, j0, j1, k0, k1 = cell_range(lo, hi, origin_out, cell, dims_out)
             for a in range(i0, i1 + 1):
                 for b in range(j0, j1 + 1):
@@ -195,12 +201,7 @@ def _build_dynamic_grid(x, face_nodes, faces, n_faces, cell, origin_out, dims_ou
         cells_of[c] = ptr[c]
     for i in range(n_faces):
         f = faces[i]
-        for d in range(3):
-            lo[d] = 1e300; hi[d] = -1e300
-        for k in range(4):
-            n = face_nodes[f, k]
-            for d in range(3):
-                lo[d] = min(lo[d], x[n, d]); hi[d] = max(hi[d], x[n, d])
+        _face_box(x, face_nodes, f, lo, hi)
         i0, i1, j0, j1, k0, k1 = cell_range(lo, hi, origin_out, cell, dims_out)
         for a in range(i0, i1 + 1):
             for b in range(j0, j1 + 1):

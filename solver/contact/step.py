@@ -15,8 +15,10 @@ STAT_MAX_PENETRATION, STAT_PAIRS, STAT_TOO_MANY = 1, 2, 3   # (0: unused)
 N_STATS = 4
 # what overflowed (stats[STAT_TOO_MANY]; the largest code of a step is kept)
 OVERFLOW_TARGET_FACES, OVERFLOW_PROJECTILE_PAIRS, OVERFLOW_TARGET_NODES, OVERFLOW_TARGET_PAIRS = 1.0, 2.0, 3.0, 4.0
-OVERFLOW_NAMES = {1: "gel faces near the projectile", 2: "pairs of projectile nodes against gel faces (or their grid)",
-                  3: "gel nodes near the projectile", 4: "pairs of gel nodes against projectile faces (or their grid)"}
+OVERFLOW_NAMES = {int(OVERFLOW_TARGET_FACES): "gel faces near the projectile",
+                  int(OVERFLOW_PROJECTILE_PAIRS): "pairs of projectile nodes against gel faces (or their grid)",
+                  int(OVERFLOW_TARGET_NODES): "gel nodes near the projectile",
+                  int(OVERFLOW_TARGET_PAIRS): "pairs of gel nodes against projectile faces (or their grid)"}
 
 
 @numba.njit(inline="always", cache=True)
