@@ -16,7 +16,7 @@ bearer = HTTPBearer(auto_error=False, description="a token from WOUNDSIM_TOKENS 
 ANONYMOUS = ""
 
 
-def current_owner(request: Request, creds: HTTPAuthorizationCredentials | None = Depends(bearer)) -> str:
+async def current_owner(request: Request, creds: HTTPAuthorizationCredentials | None = Depends(bearer)) -> str:
     tokens: dict[str, str] = request.app.state.settings.tokens
     if not tokens:
         return ANONYMOUS

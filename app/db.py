@@ -26,8 +26,10 @@ def make_engine(url: str) -> Engine:
     if u.get_backend_name() == "sqlite":
         if u.database and u.database != ":memory:":
             Path(u.database).parent.mkdir(parents=True, exist_ok=True)
+        # pool_size: a connection for every worker thread that reads at once; past the default 5, each
+        # extra one was opened (four PRAGMAs) and closed again per request under load
         engine = create_engine(url, connect_args={"timeout": SQLITE_BUSY_TIMEOUT_S, "check_same_thread": False},
-                               pool_pre_ping=False)
+                               pool_pre_ping=False, pool_size=16, max_overflow=16)
 
         @event.listens_for(engine, "connect")
         def _on_connect(dbapi_conn, _record):

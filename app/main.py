@@ -8,12 +8,13 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from fastapi import FastAPI, Request
+from fastapi import FastAPI
 from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from app import problems
 from app.db import make_engine, migrate
+from app.finished import FinishedAnswers
 from app.problems import PROBLEM_JSON, problem_response
 from app.routes import catalogue, jobs, landing, processes
 from app.settings import Settings
@@ -53,6 +54,32 @@ class BodyLimit:
             await _too_large(scope, receive, send, self.limit)
 
 
+class NoSniff:
+    """`X-Content-Type-Options: nosniff` on every response that does not set it itself.
+
+    Plain ASGI, not `@app.middleware("http")`: starlette's BaseHTTPMiddleware runs every request
+    through a task group and memory streams of its own, work the API's hottest reads do not need."""
+
+    HEADER = b"x-content-type-options"
+
+    def __init__(self, app):
+        self.app = app
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+
+        async def send_with_header(message):
+            if message["type"] == "http.response.start":
+                headers = list(message.get("headers") or [])
+                if not any(name.lower() == self.HEADER for name, _ in headers):
+                    headers.append((self.HEADER, b"nosniff"))
+                message = {**message, "headers": headers}
+            await send(message)
+
+        await self.app(scope, receive, send_with_header)
+
+
 class _BodyTooLarge(Exception):
     pass
 
@@ -79,15 +106,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     app.state.engine = engine
+    app.state.finished = FinishedAnswers()
     problems.install(app)
     for module in (landing, processes, jobs, catalogue):
         app.include_router(module.router)
-
-    @app.middleware("http")
-    async def _headers(request: Request, call_next):
-        response = await call_next(request)
-        response.headers.setdefault("X-Content-Type-Options", "nosniff")
-        return response
 
     if (WEB_DIR / "index.html").is_file():
         app.mount("/", StaticFiles(directory=WEB_DIR, html=True), name="web")
@@ -96,6 +118,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         def _root():
             return JSONResponse(landing.landing())
 
+    app.add_middleware(NoSniff)
     app.add_middleware(BodyLimit)
     log.info("API ready: database %s, results in %s, auth %s", engine.dialect.name, settings.results_dir,
              "on" if settings.auth_enabled else "off (loopback only)")

@@ -10,7 +10,7 @@
 | `WOUNDSIM_MAX_ATTEMPTS` | `3` | how often a case is started before a system failure is final. |
 | `WOUNDSIM_EXECUTOR` | `solver.run:run_case` | `module:function` the worker's solver process runs (signature of `solver.run.run_case`). |
 | `WOUNDSIM_THREADS` | CPU count ÷ solver processes | numba threads per solver process. |
-| `WOUNDSIM_SOLVER_NICE` | `10` | how far each solver process lowers its own CPU priority (`nice`, 0–19): with solvers on every core the API and the workers' lease renewals still get the CPU at once (two solver workers on a 2-core machine, status/results reads at 200 req/s: p99 70–119 ms at 0, 14–85 ms at 10; `app/README.md`). |
+| `WOUNDSIM_SOLVER_NICE` | `10` | how far each solver process lowers its own CPU priority (`nice`, 0–19): with solvers on every core the API and the workers' lease renewals still get the CPU at once. Each solver process also starts a scheduler session of its own and sets that session's autogroup to the same nice, since on Linux with autogroups a nice counts only within its session (`worker.runner.lower_priority`). Figures in `app/README.md` (load). |
 | `WOUNDSIM_POLL_S` | `1.0` | how often an idle worker looks for work. |
 | `WOUNDSIM_LOG_LEVEL` | `INFO` | log level of `woundsim serve` and the workers. |
 """

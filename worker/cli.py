@@ -38,6 +38,10 @@ def add_service_commands(subparsers) -> None:
     serve.add_argument("--port", type=int, default=8000, help="port (default 8000)")
     serve.add_argument("--workers", type=int, default=1,
                        help="local solver processes (cases at once); 0 runs the API alone (default 1)")
+    serve.add_argument("--api-processes", type=int, default=default_api_processes(), metavar="N",
+                       help="API server processes sharing the port (default: 2 on a machine with 2 or more CPUs, "
+                            "else 1): a second one keeps status reads fast while solvers fill the other cores "
+                            "(app/README.md, load)")
     serve.add_argument("--data-dir", default=None, help="data folder (default WOUNDSIM_DATA_DIR or ./data)")
     serve.add_argument("--log-level", default="info", choices=["debug", "info", "warning", "error"])
     serve.set_defaults(func=run_serve)
@@ -47,6 +51,10 @@ def add_service_commands(subparsers) -> None:
         description="Claim cases from the queue (DATABASE_URL or the SQLite file in the data folder) and run them.")
     add_worker_arguments(worker)
     worker.set_defaults(func=run_worker)
+
+
+def default_api_processes() -> int:
+    return 2 if (os.cpu_count() or 1) >= 2 else 1
 
 
 def run_serve(args: argparse.Namespace) -> int:
@@ -62,21 +70,32 @@ def run_serve(args: argparse.Namespace) -> int:
               "authentication and binds to 127.0.0.1 only. Set WOUNDSIM_TOKENS=name:token,... to serve on a network.",
               file=sys.stderr)
         return 2
+    if args.api_processes < 1:
+        print("woundsim serve: --api-processes must be at least 1", file=sys.stderr)
+        return 2
     import uvicorn
 
     from app.main import create_app
     app = create_app(settings)           # migrates the database before any worker starts
+    env = {**os.environ, "WOUNDSIM_DATA_DIR": str(settings.data_dir), "DATABASE_URL": settings.database_url}
     worker = None
     if args.workers > 0:
-        env = {**os.environ, "WOUNDSIM_DATA_DIR": str(settings.data_dir), "DATABASE_URL": settings.database_url}
         worker = subprocess.Popen(
             [sys.executable, "-m", "worker", "--processes", str(args.workers), "--data-dir", str(settings.data_dir),
              "--parent-pid", str(os.getpid())],
             env=env, start_new_session=True)   # Ctrl-C reaches serve only; serve stops the worker once
-    print(f"woundsim: API on http://{args.host}:{args.port} (docs /docs), {args.workers} local solver process(es), "
-          f"data in {settings.data_dir}", file=sys.stderr, flush=True)
+    print(f"woundsim: API on http://{args.host}:{args.port} (docs /docs, {args.api_processes} server process(es)), "
+          f"{args.workers} local solver process(es), data in {settings.data_dir}", file=sys.stderr, flush=True)
     try:
-        uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level, timeout_graceful_shutdown=5)
+        if args.api_processes == 1:
+            uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level, timeout_graceful_shutdown=5)
+        else:
+            # uvicorn's supervisor spawns the server processes; each builds its app from the same environment.
+            # Any process may answer any request: all state is in the database, and what a process keeps in
+            # memory is about finished jobs, which never change (app/finished.py)
+            os.environ.update(env)
+            uvicorn.run("app.main:create_app", factory=True, workers=args.api_processes, host=args.host,
+                        port=args.port, log_level=args.log_level, timeout_graceful_shutdown=5)
     finally:
         if worker is not None and worker.poll() is None:
             worker.send_signal(signal.SIGTERM)

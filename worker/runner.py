@@ -74,15 +74,31 @@ def _plain(value: Any) -> Any:
     return f if math.isfinite(f) else None
 
 
+def lower_priority(nice: int) -> None:
+    """Batch work: run below the API and the supervisor's lease renewals (Settings.solver_nice).
+
+    On Linux with autogroups (kernel.sched_autogroup_enabled, the default of most distributions) the
+    CPU is shared between *sessions* first, and a process's nice counts only against the others of its
+    session: `woundsim serve` starts its workers in a session of their own, so a solver at nice 10 would
+    still take half the machine from the API. A session of its own, with that session's autogroup at the
+    same nice, makes the nice count against everything else. Both steps are best effort."""
+    try:
+        os.nice(nice)
+    except OSError:
+        pass
+    try:
+        os.setsid()              # a spawned child is no group leader, so this succeeds
+        with open("/proc/self/autogroup", "w") as fh:
+            fh.write(str(nice))
+    except OSError:              # no autogroups (other kernels, other systems), or the kernel's rate limit
+        pass
+
+
 def solver_process(job_id: str, inputs: dict, out_dir: str, executor: str, threads: int,
                    conn, cancel_event, parent_pid: int, nice: int = 0) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)          # the supervisor decides when to stop us
     if nice > 0:
-        # batch work: below the API and the supervisor's lease renewals (Settings.solver_nice)
-        try:
-            os.nice(min(nice, 19))
-        except OSError:
-            pass
+        lower_priority(min(nice, 19))
     for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[var] = str(threads)                     # before numba/numpy are imported
 

@@ -15,7 +15,7 @@ from starlette.concurrency import run_in_threadpool
 
 from app import queue
 from app.auth import current_owner
-from app.deps import get_engine, get_settings, owned_job
+from app.deps import JOB_ID, find_owned_job, get_engine, get_settings, owned_job
 from app.problems import T_NO_SUCH_JOB, T_RESULT_NOT_READY, Problem
 from app.schemas import JobList, JobStatus, Link, Results, StatusInfo, file_role, status_info
 from app.settings import Settings
@@ -59,9 +59,22 @@ def _detail(engine: Engine, job: dict) -> StatusInfo:
     return status_info(job, detail=True, queue_position=position)
 
 
+def _json(body: bytes) -> Response:
+    return Response(content=body, media_type="application/json")
+
+
 @router.get("/jobs/{job_id}", response_model=StatusInfo, summary="status, progress, ETA, effects, failure")
-def get_job(job: dict = Depends(owned_job), engine: Engine = Depends(get_engine)) -> StatusInfo:
-    return _detail(engine, job)
+async def get_job(request: Request, job_id: str = JOB_ID, owner: str = Depends(current_owner),
+                  engine: Engine = Depends(get_engine)) -> Response:
+    # the hot read under load: a finished job's answer from memory (app/finished.py), else its database
+    # work in one worker-thread call, not one per dependency (app/README.md, load figures)
+    finished, key = request.app.state.finished, ("status", job_id.lower(), owner)
+    body = finished.get(key)
+    if body is None:
+        info = await run_in_threadpool(lambda: _detail(engine, find_owned_job(engine, job_id, owner)))
+        body = info.model_dump_json(by_alias=True).encode()
+        finished.put(key, info.status, body)
+    return _json(body)
 
 
 @router.delete("/jobs/{job_id}", response_model=StatusInfo,
@@ -142,8 +155,22 @@ def _result_or_404(engine: Engine, job: dict) -> dict:
 
 @router.get("/jobs/{job_id}/results", response_model=Results,
             summary="headline numbers and histories, with links to every result file")
-def get_results(job: dict = Depends(owned_job), engine: Engine = Depends(get_engine)) -> Results:
-    result = _result_or_404(engine, job)
+async def get_results(request: Request, job_id: str = JOB_ID, owner: str = Depends(current_owner),
+                      engine: Engine = Depends(get_engine)) -> Response:
+    finished, key = request.app.state.finished, ("results", job_id.lower(), owner)
+    body = finished.get(key)
+    if body is None:
+        def load() -> tuple[dict, dict]:            # one worker-thread call, as in get_job
+            job = find_owned_job(engine, job_id, owner)
+            return job, _result_or_404(engine, job)
+
+        job, result = await run_in_threadpool(load)
+        body = _results(job, result).model_dump_json(by_alias=True).encode()
+        finished.put(key, job["status"], body)
+    return _json(body)
+
+
+def _results(job: dict, result: dict) -> Results:
     summary = dict(result["summary"])
     declared = {f["name"]: f for f in summary.pop("files", None) or [] if isinstance(f, dict) and "name" in f}
     jid = job["id"]

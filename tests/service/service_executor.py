@@ -53,11 +53,21 @@ def _options(title: str) -> dict:
     return opts
 
 
+def autogroup() -> str | None:
+    """This process's scheduler autogroup and its nice ("/autogroup-12 nice 10"), None without autogroups."""
+    try:
+        with open("/proc/self/autogroup") as fh:
+            return fh.read().strip()
+    except OSError:
+        return None
+
+
 def run(scene, out_dir: Path, progress, should_cancel, threads: int) -> dict:
     opts = _options(scene.title)
     chunks, dt, fail = int(opts["chunks"]), float(opts["dt"]), opts["fail"]
     first_attempt = out_dir.name.startswith("attempt-1-")
-    _record("start", out_dir, threads=threads, numba_threads=os.environ.get("NUMBA_NUM_THREADS"), nice=os.nice(0))
+    _record("start", out_dir, threads=threads, numba_threads=os.environ.get("NUMBA_NUM_THREADS"), nice=os.nice(0),
+            autogroup=autogroup())
     speed = scene.impact_velocity_m_s
     for i in range(chunks):
         if should_cancel():

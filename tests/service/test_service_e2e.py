@@ -16,13 +16,14 @@ from service_helpers import REPO, SERVE, TINY_SCENE, WorkerProcs, free_port, mak
 
 
 class Server:
-    def __init__(self, tmp_path, env: dict, workers: int, port: int | None = None):
+    def __init__(self, tmp_path, env: dict, workers: int, port: int | None = None, api_processes: int | None = None):
         self.port = port or free_port()
         self.base = f"http://127.0.0.1:{self.port}"
         self.log = tmp_path / f"serve-{self.port}.log"
         self.proc = subprocess.Popen(
             [sys.executable, "-c", SERVE, "serve", "--port", str(self.port), "--workers", str(workers),
-             "--data-dir", str(tmp_path / "data"), "--log-level", "warning"],
+             "--data-dir", str(tmp_path / "data"), "--log-level", "warning",
+             *(["--api-processes", str(api_processes)] if api_processes else [])],
             env=env, cwd=REPO, stdout=open(self.log, "ab"), stderr=subprocess.STDOUT)
         wait_for(self._up, 60, interval=0.2, message=f"the API on port {self.port} ({self.log})")
 
@@ -131,6 +132,44 @@ def test_serve_refuses_a_public_address_without_tokens(tmp_path):
                         str(tmp_path)], env=_env(tmp_path), cwd=REPO, capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and "WOUNDSIM_TOKENS" in r.stderr
     assert not (tmp_path / "woundsim.db").exists()
+
+
+def _spawned_children(pid: int) -> list[int]:
+    """Child processes of pid started by multiprocessing's spawn (uvicorn's server processes)."""
+    found = []
+    for entry in os.listdir("/proc"):
+        try:
+            with open(f"/proc/{entry}/stat") as fh:
+                ppid = int(fh.read().rsplit(")", 1)[1].split()[1])
+            with open(f"/proc/{entry}/cmdline", "rb") as fh:
+                cmdline = fh.read()
+        except (OSError, ValueError, IndexError):
+            continue
+        if ppid == pid and b"spawn_main" in cmdline:
+            found.append(int(entry))
+    return found
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc"), reason="counts processes through /proc")
+def test_serve_with_two_api_processes_answers_and_stops_them_all(tmp_path):
+    server = Server(tmp_path, _env(tmp_path), workers=0, api_processes=2)
+    try:
+        children = wait_for(lambda: len(c := _spawned_children(server.proc.pid)) == 2 and c, 30,
+                            message="two API server processes")
+        ids = [httpx.post(server.base + "/processes/penetration/execution",
+                          json={"inputs": {**TINY_SCENE, "title": f"t{i}"}}).json()["jobID"] for i in range(6)]
+        # a new connection each: they land on either process, and each sees every job
+        assert all(httpx.get(f"{server.base}/jobs/{j}").json()["status"] == "accepted" for j in ids * 5)
+        assert httpx.get(server.base + "/jobs").json()["numberMatched"] == 6
+    finally:
+        assert server.stop() == 0
+    assert not any(os.path.exists(f"/proc/{c}") for c in children)
+
+
+def test_serve_refuses_fewer_than_one_api_process(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "worker.cli", "serve", "--api-processes", "0", "--data-dir",
+                        str(tmp_path)], env=_env(tmp_path), cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--api-processes must be at least 1" in r.stderr
 
 
 def test_api_restart_while_a_case_runs_loses_nothing(tmp_path):

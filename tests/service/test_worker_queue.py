@@ -16,7 +16,7 @@ from app import queue as q
 from app.db import make_engine, migrate
 from service_helpers import (TINY_SCENE, client_for, drain, make_settings, run_worker_in_thread, wait_for,
                              worker_env)
-from service_executor import DISK_FULL, RESULT_VTKHDF, read_record
+from service_executor import DISK_FULL, RESULT_VTKHDF, autogroup, read_record
 
 
 def submit_scenes(settings, titles, max_attempts=None):
@@ -85,6 +85,12 @@ def test_four_workers_run_200_cases_none_twice(settings, tmp_path, worker_procs,
     assert all(ev["numba_threads"] == "1" for ev in events if ev["event"] == "start")
     # the solver processes run below the API and the supervisors (WOUNDSIM_SOLVER_NICE, default 10)
     assert all(ev["nice"] >= os.nice(0) + 10 for ev in events if ev["event"] == "start")
+    # ... and, where the kernel groups CPU time by session (autogroups), in an autogroup of their own at
+    # that nice, else the nice would count only against their own supervisor (worker/runner.lower_priority)
+    mine = autogroup()
+    if mine is not None:
+        groups = [ev["autogroup"] for ev in events if ev["event"] == "start"]
+        assert all(g.split()[0] != mine.split()[0] and int(g.split()[-1]) >= 10 for g in groups), groups
     with capsys.disabled():
         print(f"\n  [{e.dialect.name}] 200 cases by 4 workers (a spawned solver process each): {dt:.1f} s, "
               f"{200 / dt:.1f} cases/s, split {sorted(by_worker.values())}")
