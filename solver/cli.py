@@ -30,6 +30,14 @@ def add_solver_commands(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--threads", type=int, default=1)
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=_bench_contact)
+    cal = bench_sub.add_parser("calibrate", help="measure this machine's cost per element-cycle on real short cases "
+                                                 "and store it for the estimates (POST /estimates, study, form)")
+    cal.add_argument("--threads", default=None,
+                     help="comma-separated thread counts (default 1,2 on a machine with 2 or more CPUs)")
+    cal.add_argument("--output", default=None,
+                     help="where to store it (default WOUNDSIM_COST_MODEL or ~/.cache/woundsim/cost_model.json)")
+    cal.add_argument("--json", action="store_true")
+    cal.set_defaults(func=_bench_calibrate)
 
     p = sub.add_parser("run", help="simulate a scene (YAML or JSON) and write every result into a folder")
     p.add_argument("scene", help="scene file (.yaml, .yml or .json)")
@@ -110,6 +118,29 @@ def _bench_contact(args) -> int:
               f"{r['threads']} thread(s): {r['ns_per_element_cycle_with_contact']:.0f} ns per element-cycle with "
               f"contact, {r['ns_per_element_cycle_without_contact']:.0f} without: contact adds "
               f"{r['contact_share']:.0%} (face list rebuilt every {1 / max(r['contact_list_builds_per_step'], 1e-9):.1f} steps)")
+    return 0
+
+
+def _bench_calibrate(args) -> int:
+    from solver.calibrate import calibrate
+    try:
+        threads = [int(t) for t in args.threads.split(",")] if args.threads else None
+    except ValueError:
+        print(f"woundsim bench calibrate: --threads takes comma-separated integers, not {args.threads!r}",
+              file=sys.stderr)
+        return 2
+    if threads is not None and any(t < 1 for t in threads):
+        print("woundsim bench calibrate: every thread count must be at least 1", file=sys.stderr)
+        return 2
+    model = calibrate(threads, output=args.output, progress=(lambda _: None) if args.json else print)
+    if args.json:
+        print(json.dumps(model, indent=2))
+    else:
+        print(f"cost model stored in {model['path']}: {model['ns_per_element_cycle_1_thread']:.0f} ns per "
+              f"element-cycle at 1 thread, {model['ns_per_element_cycle_2_threads']:.0f} at 2; "
+              f"{model['contact_ns_per_step'] / 1e3:.0f} / {model['contact_ns_per_step_2_threads'] / 1e3:.0f} us per "
+              f"step that do not grow with the mesh (contact search, loop); set-up and output {model['fixed_s']} s "
+              f"per case")
     return 0
 
 

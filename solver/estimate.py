@@ -1,10 +1,11 @@
 """Cost model: predicted element count, steps and wall time of a scene at each accuracy preset,
 before anything runs (pure Python: the API calls it without importing numba).
 
-wall time = elements x steps x (ns per element-cycle), plus the contact pass per step; the
-per-element-cycle cost is the one measured on this machine by `woundsim bench kernel`
-(stored in a calibration file; the defaults below were measured on the project's 2-core
-machine and are replaced by `woundsim calibrate`).
+wall time = elements x steps x (ns per element-cycle), plus the contact pass per step and the
+case's set-up and output; the costs are the ones measured on this machine by
+`woundsim bench calibrate` (solver/calibrate.py: real short cases, stored in a calibration file
+that `cost_model()` reads); the defaults below, measured on the project's 2-core machine of
+2026-12-12, stand in until then.
 
 Simulated time, when the scene does not give one, comes from a Poncelet penetration model
 m dv/dt = -(1/2 rho Cd A v^2 + A R) (physics_reference §5a/§5c) with constants that
@@ -30,6 +31,7 @@ from solver.scene import Scene
 DEFAULT_COST = {"ns_per_element_cycle_1_thread": 260.0, "ns_per_element_cycle_2_threads": 150.0,
                 "contact_ns_per_step": 2.0e5,      # contact pass and loop overhead per cycle (small cases)
                 "fixed_s": 6.0,                    # mesh, plots and files of one case (preview BB: 5-8 s)
+                "fixed_ns_per_element": 0.0,       # the part of that which grows with the mesh (calibrated)
                 "source": "woundsim bench kernel, 100k elements, and preview BB runs, 2026-12-12"}
 PONCELET_CD, PONCELET_R = 0.4, 1.95e6     # [D] fitted to the FBI BB standard (see the docstring)
 # a bullet (not a sphere) yaws after its neck (7N6: 8-11 cm, Korać 2001) and then presents its
@@ -55,12 +57,19 @@ def estimate_elements(scene: Scene, preset_name: str, symmetry: str) -> tuple[in
     return estimate_block_counts(**gel_mesh_parameters(scene, PRESETS[preset_name]), symmetry=symmetry)
 
 
+def cost_model_path() -> Path:
+    """Where `woundsim bench calibrate` stores this machine's cost model: WOUNDSIM_COST_MODEL, else
+    ~/.cache/woundsim/cost_model.json."""
+    return Path(os.environ.get("WOUNDSIM_COST_MODEL") or Path.home() / ".cache" / "woundsim" / "cost_model.json")
+
+
 def cost_model() -> dict:
-    path = os.environ.get("WOUNDSIM_COST_MODEL") or str(Path.home() / ".cache" / "woundsim" / "cost_model.json")
+    """The calibrated cost model of this machine, or the defaults (`calibrated` says which)."""
     try:
-        return {**DEFAULT_COST, **json.loads(Path(path).read_text())}
+        stored = json.loads(cost_model_path().read_text())
     except (OSError, ValueError):
-        return dict(DEFAULT_COST)
+        return {**DEFAULT_COST, "calibrated": False}
+    return {**DEFAULT_COST, **{k: v for k, v in stored.items() if k != "measured"}, "calibrated": True}
 
 
 PONCELET_DT = 1e-7      # [s] integration step of the Poncelet path
@@ -163,6 +172,8 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
     effects = plan_effects(scene)
     cost = cost_model()
     ns = cost["ns_per_element_cycle_2_threads" if threads >= 2 else "ns_per_element_cycle_1_thread"]
+    per_step_ns = cost.get("contact_ns_per_step_2_threads", cost["contact_ns_per_step"]) if threads >= 2 \
+        else cost["contact_ns_per_step"]
     speeds, depth, exit_speed = poncelet_history(scene)      # integrated once for all presets
     t_end = end_time(scene, ((len(speeds) - 1) * PONCELET_DT, depth, exit_speed))
     info = scene.projectile_info()
@@ -175,7 +186,8 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
         dt = stable_time_step(scene, name, effects.rigid_projectile, finest)
         steps = predicted_steps(scene, name, effects.rigid_projectile, finest, t_end, speeds)
         deformable = 0 if effects.rigid_projectile else projectile
-        wall = cost["fixed_s"] + steps * ((elements + deformable) * ns * 1e-9 + cost["contact_ns_per_step"] * 1e-9)
+        wall = (cost["fixed_s"] + cost["fixed_ns_per_element"] * (elements + projectile) * 1e-9
+                + steps * ((elements + deformable) * ns + per_step_ns) * 1e-9)
         presets[name] = {"elements": int(elements + projectile), "gel_elements": int(elements),
                          "nodes": int(nodes), "steps": steps, "time_step_s": dt,
                          "element_size_mm": finest * 1e3, "predicted_wall_s": wall}

@@ -53,6 +53,34 @@ def add_service_commands(subparsers) -> None:
     worker.set_defaults(func=run_worker)
 
 
+def server_process_app():
+    """The app of one of uvicorn's server processes (`serve --api-processes N`, N > 1).
+
+    It ends with serve: uvicorn's supervisor stops its server processes when it is stopped, but one
+    killed outright (SIGKILL, out of memory) would leave them serving the port as orphans, so each asks
+    the kernel for SIGKILL when its parent dies (Linux PR_SET_PDEATHSIG; elsewhere it does without).
+    SIGKILL, not SIGTERM: a restarted serve binds the same port at once, which a process still draining
+    its connections would hold (the API restart test does exactly that)."""
+    _terminate_with_parent()
+    from app.main import create_app
+    return create_app()
+
+
+def _terminate_with_parent() -> None:
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    parent = os.getppid()
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:          # the parent died before the request took effect
+        os._exit(1)
+
+
 def default_api_processes() -> int:
     return 2 if (os.cpu_count() or 1) >= 2 else 1
 
@@ -94,7 +122,7 @@ def run_serve(args: argparse.Namespace) -> int:
             # Any process may answer any request: all state is in the database, and what a process keeps in
             # memory is about finished jobs, which never change (app/finished.py)
             os.environ.update(env)
-            uvicorn.run("app.main:create_app", factory=True, workers=args.api_processes, host=args.host,
+            uvicorn.run("worker.cli:server_process_app", factory=True, workers=args.api_processes, host=args.host,
                         port=args.port, log_level=args.log_level, timeout_graceful_shutdown=5)
     finally:
         if worker is not None and worker.poll() is None:

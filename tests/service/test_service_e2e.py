@@ -166,6 +166,18 @@ def test_serve_with_two_api_processes_answers_and_stops_them_all(tmp_path):
     assert not any(os.path.exists(f"/proc/{c}") for c in children)
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_serve_killed_outright_takes_its_api_processes_with_it(tmp_path):
+    server = Server(tmp_path, _env(tmp_path), workers=0, api_processes=2)
+    children = wait_for(lambda: len(c := _spawned_children(server.proc.pid)) == 2 and c, 30,
+                        message="two API server processes")
+    server.stop(signal.SIGKILL)
+    wait_for(lambda: not any(os.path.exists(f"/proc/{c}") for c in children), 20,
+             message=f"the API server processes {children} to end after serve was killed")
+    with pytest.raises(httpx.HTTPError):                 # nobody is left serving the port
+        httpx.get(server.base + "/health", timeout=2)
+
+
 def test_serve_refuses_fewer_than_one_api_process(tmp_path):
     r = subprocess.run([sys.executable, "-m", "worker.cli", "serve", "--api-processes", "0", "--data-dir",
                         str(tmp_path)], env=_env(tmp_path), cwd=REPO, capture_output=True, text=True, timeout=60)
