@@ -139,8 +139,8 @@ def _bench_calibrate(args) -> int:
         print(f"cost model stored in {model['path']}: {model['ns_per_element_cycle_1_thread']:.0f} ns per "
               f"element-cycle at 1 thread, {model['ns_per_element_cycle_2_threads']:.0f} at 2; "
               f"{model['contact_ns_per_step'] / 1e3:.0f} / {model['contact_ns_per_step_2_threads'] / 1e3:.0f} us per "
-              f"step that do not grow with the mesh (contact search, loop); set-up and output {model['fixed_s']} s "
-              f"per case")
+              f"step that do not grow with the mesh; besides its steps a case costs {model['fixed_s']} s + "
+              f"{model['fixed_ns_per_element'] / 1e3:.0f} us per element (set-up, snapshots, zone samples, output)")
     return 0
 
 
