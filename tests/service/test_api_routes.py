@@ -247,11 +247,19 @@ def test_100_concurrent_submissions_over_http_each_key_accepted_exactly_once(set
     import httpx
     from service_helpers import LiveServer
 
-    # widen the look-up → insert window, so that requests with one key really race to insert
+    # widen the look-up → insert window, so that requests with one key really race to insert; and make
+    # sure of one race: the first two look-ups of "shared-0" that find nothing wait for each other, so both
+    # go on to insert (left to timing alone, the requests of a key were sometimes served one after the other)
     real_find, real_submit, lost_races = q.find_idempotent, q.submit, []
+    sure_race = threading.Barrier(2, timeout=10)
 
-    def slow_find(*a, **kw):
-        found = real_find(*a, **kw)
+    def slow_find(engine, owner, key):
+        found = real_find(engine, owner, key)
+        if key == "shared-0" and found is None:
+            try:
+                sure_race.wait()
+            except threading.BrokenBarrierError:       # a third look-up found nobody to pair with
+                pass
         time.sleep(0.05)
         return found
 
