@@ -81,7 +81,9 @@ def lower_priority(nice: int) -> None:
     CPU is shared between *sessions* first, and a process's nice counts only against the others of its
     session: `woundsim serve` starts its workers in a session of their own, so a solver at nice 10 would
     still take half the machine from the API. A session of its own, with that session's autogroup at the
-    same nice, makes the nice count against everything else. Both steps are best effort."""
+    same nice, makes the nice count against everything else. Where the process sits in a cgroup with the
+    cpu controller (containers, CI runners) the kernel schedules by that cgroup and not by autogroups, and
+    the nice alone orders it against the API. Both steps are best effort."""
     try:
         os.nice(nice)
     except OSError:

@@ -54,10 +54,13 @@ def _options(title: str) -> dict:
 
 
 def autogroup() -> str | None:
-    """This process's scheduler autogroup and its nice ("/autogroup-12 nice 10"), None without autogroups."""
+    """This process's scheduler autogroup and its nice ("/autogroup-12 nice 10"), None without autogroups.
+
+    The file reads empty where the process is not in an autogroup although the kernel has them: a task in a
+    cgroup of its own with the cpu controller (containers, CI runners) is scheduled by that cgroup instead."""
     try:
         with open("/proc/self/autogroup") as fh:
-            return fh.read().strip()
+            return fh.read().strip() or None
     except OSError:
         return None
 

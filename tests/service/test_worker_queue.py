@@ -90,7 +90,8 @@ def test_four_workers_run_200_cases_none_twice(settings, tmp_path, worker_procs,
     mine = autogroup()
     if mine is not None:
         groups = [ev["autogroup"] for ev in events if ev["event"] == "start"]
-        assert all(g.split()[0] != mine.split()[0] and int(g.split()[-1]) >= 10 for g in groups), groups
+        assert all(g is not None and g.split()[0] != mine.split()[0] and int(g.split()[-1]) >= 10
+                   for g in groups), groups
     with capsys.disabled():
         print(f"\n  [{e.dialect.name}] 200 cases by 4 workers (a spawned solver process each): {dt:.1f} s, "
               f"{200 / dt:.1f} cases/s, split {sorted(by_worker.values())}")
