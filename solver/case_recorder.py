@@ -14,7 +14,7 @@ from solver.analysis.channel import permanent_channel
 from solver.analysis.energy_deposit import energy_deposit_profile
 from solver.analysis.penetration import deepest_inside
 from solver.analysis.stressed_zone import stressed_zone
-from solver.analysis.trajectory import analyse_trajectory
+from solver.analysis.trajectory import DEFAULT_STOP_SPEED, analyse_trajectory
 from solver.builder import CaseModel
 from solver.output.vtkhdf import ResultWriter
 from solver.output.vtp import BrowserExporter
@@ -330,6 +330,10 @@ class CaseRecorder:
                 "element": self.max_inside_at[2]},
             "max_contact_pair_depth_to_face_size": _r(sim.max_penetration_ratio, 4),
         }
+        if not traj.exited and not (traj.speed < DEFAULT_STOP_SPEED).any():
+            # neither stopped nor out when the run ended (a scene's end_time_ms, or the cap on the
+            # extended end time, solver/run.py): the depth above is a lower bound
+            headline["speed_at_end_m_s"] = _r(float(traj.speed[-1]), 1)
         if case.rigid is None:
             headline["frontal_area_ratio"] = _r(self.frontal_area_ratio(), 3)
         if case.rigid is not None:

@@ -1,7 +1,8 @@
 """Element erosion ("element death", seed paper section 2): criteria and the soft ramp-down.
 
 An element fails when its equivalent plastic strain reaches the material's critical value
-(0.9 for gelatin) or when its volume inverts; a gel element next to a rigid projectile also fails
+(0.9 for gelatin), when the Cockcroft-Latham work of its Gauss points reaches the material's
+critical value (selective-reduced metals, Material.erosion_cockcroft_latham), or when its volume inverts; a gel element next to a rigid projectile also fails
 when one of its corners inverts (corner_inverted, checked by the contact, solver/contact/step.py),
 and a gel cell flattened to a sliver (Material.erosion_distortion) starts to fail too. A cell
 crushed below Material.erosion_volume_ratio of its volume (past the shock EOS's range) and an
@@ -33,6 +34,39 @@ def next_alive_factor(alive, plastic_strain, critical_strain):
     if alive < DEAD_BELOW:
         return 0.0
     return alive
+
+
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+def largest_principal_stress(sxx, syy, szz, sxy, syz, szx, pressure):
+    """sigma_1 of the stress s - p I (s the deviator, p positive in compression).
+
+    The deviator's eigenvalues are 2 sqrt(J2/3) cos(theta - 2 pi k / 3) with the Lode angle
+    cos(3 theta) = (3 sqrt(3) / 2) J3 / J2^(3/2), theta in [0, pi/3]; the largest is k = 0
+    (Nayak & Zienkiewicz 1972; Simo & Hughes 1998, section 3.6)."""
+    j2 = 0.5 * (sxx * sxx + syy * syy + szz * szz) + sxy * sxy + syz * syz + szx * szx
+    if j2 <= 0.0:
+        return -pressure
+    j3 = (sxx * (syy * szz - syz * syz) - sxy * (sxy * szz - syz * szx) + szx * (sxy * syz - syy * szx))
+    r = 1.5 * np.sqrt(3.0) * j3 / (j2 * np.sqrt(j2))
+    if r > 1.0:
+        r = 1.0
+    elif r < -1.0:
+        r = -1.0
+    theta = np.arccos(r) / 3.0
+    return 2.0 * np.sqrt(j2 / 3.0) * np.cos(theta) - pressure
+
+
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+def cockcroft_latham_increment(sxx, syy, szz, sxy, syz, szx, pressure, d_plastic, critical_work):
+    """dD = max(sigma_1, 0) d eps_p / W_c: the Cockcroft-Latham (1968) damage of one plastic step;
+    the element fails when D reaches 1. Zero when the material has no such criterion
+    (critical_work 0) or the step is elastic."""
+    if critical_work <= 0.0 or d_plastic <= 0.0:
+        return 0.0
+    s1 = largest_principal_stress(sxx, syy, szz, sxy, syz, szx, pressure)
+    if s1 <= 0.0:
+        return 0.0
+    return s1 * d_plastic / critical_work
 
 
 # the three edge neighbours of each hex corner, ordered so that the corner's Jacobian

@@ -102,6 +102,22 @@ def poncelet_path(scene: Scene) -> tuple[float, float, float]:
     return (len(speeds) - 1) * PONCELET_DT, depth, exit_speed
 
 
+# A projectile still moving inside the block when the estimated end time is up has not stopped:
+# its depth would be a lower bound reported as a depth. solver/run.py then goes on, by this fraction
+# of the estimate at a time, until it stops or leaves (or, rebounding in the elastic gel, is below the
+# stop speed when a stretch ends), up to END_TIME_CAP x the estimate and the scene's 10 ms limit, so a
+# case costs at most about that many times its prediction; where the cap ends it, the result says so
+# (headline speed_at_end_m_s, timings stop_reason). A scene with end_time_ms runs exactly that long.
+END_TIME_EXTENSION = 0.25
+END_TIME_CAP = 2.0
+MAX_END_TIME = 10e-3       # [s] as Scene.end_time_ms
+
+
+def end_time_cap(scene: Scene, t_end: float) -> float:
+    """The latest a run of `scene` with end time `t_end` [s] may go on to (see END_TIME_CAP)."""
+    return t_end if scene.end_time_ms is not None else min(MAX_END_TIME, END_TIME_CAP * t_end)
+
+
 def end_time(scene: Scene, path: tuple[float, float, float] | None = None) -> float:
     """Simulated time [s]: the scene's, or the Poncelet estimate with a 30 % margin (exits: plus
     the time to fly one projectile length beyond the block); path: poncelet_path(scene) if known."""
@@ -109,7 +125,7 @@ def end_time(scene: Scene, path: tuple[float, float, float] | None = None) -> fl
         return scene.end_time_ms * 1e-3
     t, _, exit_speed = path if path is not None else poncelet_path(scene)
     extra = scene.projectile_info().length / exit_speed if exit_speed > 0 else 0.0
-    return min(10e-3, 1.3 * t + extra)
+    return min(MAX_END_TIME, 1.3 * t + extra)
 
 
 # Contact limit: the projectile moves at most this fraction of the gel faces near it per step
@@ -176,6 +192,7 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
         else cost["contact_ns_per_step"]
     speeds, depth, exit_speed = poncelet_history(scene)      # integrated once for all presets
     t_end = end_time(scene, ((len(speeds) - 1) * PONCELET_DT, depth, exit_speed))
+    t_cap = end_time_cap(scene, t_end)
     info = scene.projectile_info()
     fraction = {"full": 1.0, "half": 0.5, "quarter": 0.25}[effects.model_extent]
     presets = {}
@@ -185,13 +202,17 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
         projectile = int(fraction * 12 * n_radius ** 2 * max(1.0, info.length / info.diameter) * 2 * n_radius)
         dt = stable_time_step(scene, name, effects.rigid_projectile, finest)
         steps = predicted_steps(scene, name, effects.rigid_projectile, finest, t_end, speeds)
+        # the most the run may take: went on to the end-time cap, slowly (at the rest time step)
+        steps_cap = steps + (int(math.ceil((t_cap - t_end) / stable_time_step(
+            scene, name, effects.rigid_projectile, finest, 0.0))) if t_cap > t_end else 0)
         deformable = 0 if effects.rigid_projectile else projectile
-        wall = (cost["fixed_s"] + cost["fixed_ns_per_element"] * (elements + projectile) * 1e-9
-                + steps * ((elements + deformable) * ns + per_step_ns) * 1e-9)
+        fixed = cost["fixed_s"] + cost["fixed_ns_per_element"] * (elements + projectile) * 1e-9
+        per_step = ((elements + deformable) * ns + per_step_ns) * 1e-9
         presets[name] = {"elements": int(elements + projectile), "gel_elements": int(elements),
                          "nodes": int(nodes), "steps": steps, "time_step_s": dt,
-                         "element_size_mm": finest * 1e3, "predicted_wall_s": wall}
-    return {"presets": presets, "chosen": scene.preset, "end_time_ms": t_end * 1e3,
+                         "element_size_mm": finest * 1e3, "predicted_wall_s": fixed + steps * per_step,
+                         "predicted_wall_s_at_end_time_cap": fixed + steps_cap * per_step}
+    return {"presets": presets, "chosen": scene.preset, "end_time_ms": t_end * 1e3, "end_time_cap_ms": t_cap * 1e3,
             "effects": effects.as_list(), "threads": threads,
             "cost_model": {"ns_per_element_cycle": ns, **{k: v for k, v in cost.items()}},
             "poncelet_depth_mm": depth * 1e3, "poncelet_exit_velocity_m_s": exit_speed}

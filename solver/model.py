@@ -81,6 +81,7 @@ class Model:
     ip_dev_stress: np.ndarray            # (n_sr, 8, 6) [Pa]
     ip_plastic_strain: np.ndarray        # (n_sr, 8)
     ip_temperature: np.ndarray           # (n_sr, 8) [K]
+    ip_damage: np.ndarray                # (n_sr, 8) Cockcroft-Latham damage W / W_c (solver/erosion.py)
     node_sets: dict[str, np.ndarray] = field(default_factory=dict)
     element_sets: dict[str, np.ndarray] = field(default_factory=dict)
     original_element: np.ndarray | None = None   # mesh index of each stored element
@@ -105,12 +106,13 @@ class Model:
             "material", "vol0", "length0", "vol", "dev_stress", "pressure", "plastic_strain", "energy", "temperature",
             "alive", "bulk_visc_energy", "hourglass_energy", "element_forces", "hourglass_previous",
             "bulk_visc_previous", "integration_point_slot", "ip_dev_stress", "ip_plastic_strain",
-            "ip_temperature")]
+            "ip_temperature", "ip_damage")]
         return sum(a.nbytes for a in arrays) / self.n_elements
 
     def integration_point_arrays(self) -> tuple:
         """The selective-reduced elements' state as the element pass takes it."""
-        return self.integration_point_slot, self.ip_dev_stress, self.ip_plastic_strain, self.ip_temperature
+        return (self.integration_point_slot, self.ip_dev_stress, self.ip_plastic_strain, self.ip_temperature,
+                self.ip_damage)
 
     # ---- boundary conditions -------------------------------------------------------------
     def constrain(self, nodes: np.ndarray, dofs: int, velocity: tuple[float, float, float] | None = None):
@@ -214,6 +216,7 @@ def build_model(nodes: np.ndarray, elements: np.ndarray, element_material: np.nd
         integration_point_slot=slot, ip_dev_stress=np.zeros((int(selective.sum()), 8, 6)),
         ip_plastic_strain=np.zeros((int(selective.sum()), 8)),
         ip_temperature=np.repeat(temperature[selective][:, None], 8, axis=1),
+        ip_damage=np.zeros((int(selective.sum()), 8)),
         node_sets=dict(node_sets or {}), element_sets=dict(element_sets or {}),
         original_element=order.astype(np.int64),
     )

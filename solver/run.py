@@ -51,9 +51,13 @@ def run_case(scene: Scene, out_dir: Path | str, progress: Callable[[dict], None]
         raise CaseError(f"the scene cannot be meshed or set up: {exc}") from exc
     build_s = wallclock.perf_counter() - started
     from solver.case_recorder import CaseRecorder
-    from solver.estimate import end_time
+    from solver.analysis.trajectory import DEFAULT_STOP_SPEED
+    from solver.estimate import END_TIME_CAP, END_TIME_EXTENSION, end_time, end_time_cap
     from solver.simulation import Simulation
-    t_end = end_time(scene)
+    t_estimate = end_time(scene)
+    t_end = t_estimate
+    t_cap = end_time_cap(scene, t_estimate)     # the end time goes on past the estimate (see there)
+    extensions = 0
     recorder = CaseRecorder(case, out_dir, t_end)
     sim = Simulation(case.model, contact=case.contact, rigid=case.rigid)
     compile_started = wallclock.perf_counter()
@@ -77,17 +81,28 @@ def run_case(scene: Scene, out_dir: Path | str, progress: Callable[[dict], None]
             progress({"fraction": fraction, "sim_time_ms": sim.time * 1e3, "steps": sim.steps,
                       "eta_s": elapsed * (1 - fraction) / max(fraction, 1e-9),
                       "depth_mm": recorder.depth * 1e3, "speed_m_s": recorder.speed,
-                      "message": f"simulating {sim.time * 1e3:.3f} of {t_end * 1e3:.3f} ms"})
+                      "message": f"simulating {sim.time * 1e3:.3f} of {t_end * 1e3:.3f} ms"
+                                 + (" (run extended: the projectile is still moving)" if extensions else "")})
         if scene.end_time_ms is None and recorder.finished():
             stop_reason = recorder.finish_reason
             break
+        if sim.time >= t_end * (1 - 1e-12) and t_end < t_cap and recorder.speed >= DEFAULT_STOP_SPEED:
+            t_end = min(t_cap, t_end + END_TIME_EXTENSION * t_estimate)
+            extensions += 1
+    if stop_reason == "end time reached" and scene.end_time_ms is None:
+        stop_reason = (f"end time reached ({END_TIME_CAP:g}x the estimated {t_estimate * 1e3:.3f} ms): "
+                       f"the projectile was still moving at {recorder.speed:.1f} m/s"
+                       if recorder.speed >= DEFAULT_STOP_SPEED else
+                       f"the projectile was slower than {DEFAULT_STOP_SPEED:g} m/s at the end time")
     if recorder.last_snapshot_time < sim.time:
         recorder.snapshot(sim)
     loop_s = wallclock.perf_counter() - loop_started
     timings = {"build_s": build_s, "compile_or_cache_load_s": compile_s, "time_loop_s": loop_s,
                "steps": sim.steps, "elements": case.model.n_elements, "nodes": case.model.n_nodes,
                "ns_per_element_cycle": loop_s / max(sim.steps, 1) / case.model.n_elements * 1e9,
-               "threads": numba.get_num_threads(), "stop_reason": stop_reason}
+               "threads": numba.get_num_threads(), "stop_reason": stop_reason,
+               "end_time_estimate_ms": t_estimate * 1e3, "end_time_ms": sim.time * 1e3,
+               "end_time_extensions": extensions}
     provenance = {"version": __version__, "commit": _git_commit(), "threads": numba.get_num_threads(),
                   "numba": numba.__version__, "numpy": np.__version__, **{k: str(v) for k, v in timings.items()}}
     summary = recorder.finish(sim, timings, provenance)

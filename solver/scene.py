@@ -43,7 +43,7 @@ class LibraryProjectile(_Strict):
 class SphereProjectile(_Strict):
     type: Literal["sphere"] = "sphere"
     diameter_mm: float = Field(gt=0.5, le=30.0, description="sphere diameter [mm], 0.5 < d ≤ 30")
-    material: Literal["steel-bb", "steel-1006", "lead", "copper-ofhc"] = "steel-bb"
+    material: Literal["steel-bb", "steel-1006", "lead", "lead-flores-johnson", "copper-ofhc"] = "steel-bb"
 
 
 class ProfileRegion(_Strict):

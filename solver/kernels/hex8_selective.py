@@ -38,7 +38,7 @@ import math
 import numpy as np
 import numba
 
-from solver.erosion import ALIVE, FIRST_RAMP, next_alive_factor
+from solver.erosion import ALIVE, FIRST_RAMP, cockcroft_latham_increment, next_alive_factor
 from solver.kernels.hex8 import FASTMATH, characteristic_length, volume_gradients
 from solver.kernels.scratch import stack_array_3x8
 from solver.materials import params as P
@@ -98,7 +98,7 @@ def gauss_point_gradients(xe, g, grad):
 @numba.njit(fastmath=FASTMATH, cache=True)
 def selective_reduced_element(e, slot, xe, ve, b, volume, mi, mp, vol0, vol, dev_stress, pressure,
                               plastic_strain, energy, temperature, bulk_visc_energy, bulk_visc_previous,
-                              element_forces, ip_dev_stress, ip_plastic_strain, ip_temperature,
+                              element_forces, ip_dev_stress, ip_plastic_strain, ip_temperature, ip_damage,
                               factor, dt_old, q_quadratic, q_linear):
     """One cycle of a selective-reduced element e (its points at ip_*[slot]); xe, ve, b and the
     volume come from the caller (element_pass), which has checked that the volume is positive.
@@ -107,7 +107,10 @@ def selective_reduced_element(e, slot, xe, ve, b, volume, mi, mp, vol0, vol, dev
     factor of 0 means the element died in this pass (its forces are then zeroed here).
 
     Erosion. As the one-point element: the soft ramp-down of solver/erosion.py once the mean
-    plastic strain reaches the erosion strain, and at once when the whole volume inverts (the
+    plastic strain reaches the erosion strain; the same ramp-down once the mean Cockcroft-Latham
+    damage of the points reaches 1 (each point's damage grows with its plastic step times its
+    largest principal stress, taken with the element's pressure of the previous cycle: the EOS is
+    updated after the points); and at once when the whole volume inverts (the
     caller's check). Besides, the ramp-down starts when a Gauss point's Jacobian is no longer
     positive: the element is folded over around that corner, which the 2x2x2 rule cannot
     integrate (the one-point element's inverted-volume test, taken at each of the eight points;
@@ -160,6 +163,8 @@ def selective_reduced_element(e, slot, xe, ve, b, volume, mi, mp, vol0, vol, dev
     mean_sxx = 0.0; mean_syy = 0.0; mean_szz = 0.0; mean_sxy = 0.0; mean_syz = 0.0; mean_szx = 0.0
     mean_plastic = 0.0
     mean_temperature = 0.0
+    mean_damage = 0.0
+    critical_work = mp[mi, P.EROSION_CL_WORK]
     folded = False
     for g in range(N_POINTS):
         det = gauss_point_gradients(xe, g, grad)
@@ -249,6 +254,11 @@ def selective_reduced_element(e, slot, xe, ve, b, volume, mi, mp, vol0, vol, dev
             point_temperature += heat_per_work * flow * d_plastic
         ip_plastic_strain[slot, g] = point_plastic
         ip_temperature[slot, g] = point_temperature
+        if critical_work > 0.0:
+            point_damage = ip_damage[slot, g] + cockcroft_latham_increment(
+                txx, tyy, tzz, txy, tyz, tzx, pressure[e], d_plastic, critical_work)
+            ip_damage[slot, g] = point_damage
+            mean_damage += weight * point_damage
         ip_dev_stress[slot, g, 0] = txx; ip_dev_stress[slot, g, 1] = tyy; ip_dev_stress[slot, g, 2] = tzz
         ip_dev_stress[slot, g, 3] = txy; ip_dev_stress[slot, g, 4] = tyz; ip_dev_stress[slot, g, 5] = tzx
 
@@ -285,7 +295,7 @@ def selective_reduced_element(e, slot, xe, ve, b, volume, mi, mp, vol0, vol, dev
     # ---- erosion: on the mean plastic strain (the one-point element's criterion), or, when a
     # Gauss point has folded over, the same soft ramp-down (docstring)
     factor = next_alive_factor(factor, mean_plastic, mp[mi, P.EROSION_STRAIN])
-    if factor >= ALIVE and folded:
+    if factor >= ALIVE and (folded or mean_damage >= 1.0):
         factor = FIRST_RAMP
 
     # ---- energy-coupled EOS, as the one-point element
@@ -325,7 +335,7 @@ def selective_reduced_range(start, stop, x, v, conn, material, mp, vol0, vol, de
     in element order: gather, volume check (an inverted or NaN volume erodes at once, as in the
     one-point loop), selective_reduced_element. Returns (stable step, the element setting it or
     -1, elements that died in this pass)."""
-    slot_of, ip_dev_stress, ip_plastic_strain, ip_temperature = integration_points
+    slot_of, ip_dev_stress, ip_plastic_strain, ip_temperature, ip_damage = integration_points
     xe = stack_array_3x8()
     ve = stack_array_3x8()
     b = stack_array_3x8()
@@ -353,7 +363,7 @@ def selective_reduced_range(start, stop, x, v, conn, material, mp, vol0, vol, de
         factor, dt_e = selective_reduced_element(
             e, slot_of[e], xe, ve, b, volume, mi, mp, vol0, vol, dev_stress, pressure, plastic_strain, energy,
             temperature, bulk_visc_energy, bulk_visc_previous, element_forces, ip_dev_stress, ip_plastic_strain,
-            ip_temperature, factor, dt_old, q_quadratic, q_linear)
+            ip_temperature, ip_damage, factor, dt_old, q_quadratic, q_linear)
         alive[e] = factor
         if factor <= 0.0:
             died += 1

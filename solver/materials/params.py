@@ -51,7 +51,8 @@ ELEMENT_FORMULATION = 30   # ONE_POINT or SELECTIVE_REDUCED (Material.element_fo
 EROSION_DISTORTION = 31    # erode when the time-step length falls below this x its initial one (0: never)
 HOURGLASS_STIFFNESS = 32   # stiffness-form hourglass springs, x the element's isochoric stiffness (0: none)
 EROSION_VOLUME = 33        # erode at once when the volume falls below this x the initial one (0: never)
-NPARAM = 34
+EROSION_CL_WORK = 34       # Cockcroft-Latham critical work [Pa] (Material.erosion_cockcroft_latham; 0: never)
+NPARAM = 35
 
 # element formulations (solver/kernels/element_pass.py, solver/kernels/hex8_selective.py)
 ONE_POINT = 0.0            # one-point hex, Flanagan-Belytschko viscous hourglass control
@@ -106,6 +107,7 @@ def pack_material(mat: Material, *, strain_rate: bool = True, thermal_softening:
     row[EROSION_STRAIN] = NEVER if mat.erosion_plastic_strain is None else mat.erosion_plastic_strain
     row[EROSION_DISTORTION] = 0.0 if mat.erosion_distortion is None else mat.erosion_distortion
     row[EROSION_VOLUME] = 0.0 if mat.erosion_volume_ratio is None else mat.erosion_volume_ratio
+    row[EROSION_CL_WORK] = 0.0 if mat.erosion_cockcroft_latham is None else mat.erosion_cockcroft_latham
     row[BULK0] = mat.bulk_modulus()
     row[T_INITIAL] = mat.initial_temperature
     assert math.isfinite(row[BULK0]) and row[BULK0] > 0

@@ -109,6 +109,12 @@ class Material:
     # law's range: a cell crushed towards the Us-Up singularity (V/V0 = 1 - 1/s) has a sound speed
     # that runs away and takes the model's time step with it
     erosion_volume_ratio: float | None = None
+    # erode when the Cockcroft-Latham plastic work of the largest principal tensile stress,
+    # W = integral of max(sigma_1, 0) d eps_p, reaches this value [Pa] (None: never); a stress-state
+    # dependent ductile failure (Cockcroft & Latham 1968; Flores-Johnson et al. 2011 for lead and
+    # brass): compressed metal does not fail however far it flows, stretched metal does. Kept per
+    # Gauss point, so only selective-reduced materials take it (solver/erosion.py)
+    erosion_cockcroft_latham: float | None = None
     pressure_cutoff: float | None = None          # most tensile pressure allowed [Pa] (< 0); None: none
     specific_heat: float = 0.0           # c_p [J/(kg·K)], for adiabatic heating
     taylor_quinney: float = 0.9          # fraction of plastic work turned into heat
@@ -226,6 +232,10 @@ def validate_material(mat: Material) -> None:
         raise MaterialError(f"material '{mat.name}': unknown strength model {type(st).__name__}")
     if mat.erosion_plastic_strain is not None:
         finite_positive(mat.erosion_plastic_strain, "erosion_plastic_strain")
+    if mat.erosion_cockcroft_latham is not None:
+        finite_positive(mat.erosion_cockcroft_latham, "erosion_cockcroft_latham")
+        need(mat.element_formulation == "selective_reduced", "erosion_cockcroft_latham",
+             "is kept per Gauss point and needs element_formulation 'selective_reduced'")
     if mat.pressure_cutoff is not None:
         need(math.isfinite(mat.pressure_cutoff) and mat.pressure_cutoff <= 0.0, "pressure_cutoff",
              "is the most tensile pressure allowed and must be <= 0 (LS-DYNA PC is negative)")
@@ -338,6 +348,26 @@ LEAD = Material(
              "erosion": "Zochowski 2019 D1 = 3"},
 )
 
+# The other published lead set (§2b), with the failure criterion it was published with: a
+# stronger, strain-rate sensitive lead whose stretched parts fail on Cockcroft-Latham work while
+# compressed parts flow on. For custom projectiles and sensitivity studies; the library bullets use
+# LEAD. Measured on the V-MAX at 918 m/s (preview, quarter model, session 9; the jacket on
+# BRASS_FLORES_JOHNSON at the same time): 59 % of the mass eroded against 76 % with LEAD, frontal area
+# 3.1x against 4.4x, depth at 0.94 ms 162 vs 168 mm (still moving at 37 / 33 m/s).
+LEAD_FLORES_JOHNSON = LEAD.with_(
+    name="lead-flores-johnson",
+    description="Lead; Flores-Johnson et al. 2011 JC strength with Cockcroft-Latham failure (Wc 175 MPa)",
+    strength=JohnsonCook(A=24e6, B=300e6, n=1.0, C=0.1, m=1.0,          # [C] Flores-Johnson 2011 (§2b)
+                         reference_strain_rate=5e-4, room_temperature=293.0,
+                         melt_temperature=760.0),                     # [C] Flores-Johnson 2011 (§2b)
+    # [C] Flores-Johnson 2011 (§2b). Their E = 1 GPa is implausibly low (§2b): LEAD's G and
+    # Radioss EOS are kept, and LEAD's density, on which the bullets' masses were fitted
+    erosion_cockcroft_latham=175e6,
+    erosion_plastic_strain=None,
+    sources={"strength": "Flores-Johnson, Saleh, Edwards 2011", "eos": "Altair Radioss manual (MaterialMap)",
+             "erosion": "Flores-Johnson 2011 Cockcroft-Latham Wc = 175 MPa"},
+)
+
 COPPER_OFHC = Material(
     name="copper-ofhc",
     description="OFHC copper (plating, jackets); Johnson–Cook 1983 set",
@@ -367,6 +397,18 @@ GILDING_METAL = Material(
     # the V-MAX jacket mouth folds until one element's time step collapses (measured: t = 59 µs)
     erosion_plastic_strain=2.3,
     element_formulation="selective_reduced",   # [A] projectile metal: fully integrated S/R hex (issue #8)
+)
+
+# The brass jacket of Flores-Johnson et al. 2011 (§2c), with its Cockcroft-Latham failure; the
+# counterpart of LEAD_FLORES_JOHNSON (see there for what it changes on the V-MAX).
+BRASS_FLORES_JOHNSON = GILDING_METAL.with_(
+    name="brass-flores-johnson",
+    description="Brass jacket; Flores-Johnson et al. 2011 JC strength with Cockcroft-Latham failure (Wc 914 MPa)",
+    strength=JohnsonCook(A=206e6, B=505e6, n=0.42, C=0.01, m=1.68,      # [C] Flores-Johnson 2011 (§2c)
+                         reference_strain_rate=5e-4, room_temperature=293.0,
+                         melt_temperature=1189.0),                    # [C] Flores-Johnson 2011 (§2c)
+    erosion_cockcroft_latham=914e6,      # [C] Flores-Johnson 2011 (§2c)
+    erosion_plastic_strain=None,
 )
 
 POLYMER_TIP = Material(
@@ -410,8 +452,8 @@ STEEL_BB = STEEL_1006.with_(
 )
 
 LIBRARY: dict[str, Material] = {m.name: m for m in (
-    GELATIN_10PCT_4C, GELATIN_10PCT_4C_CARD, GELATIN_10PCT_4C_POLYNOMIAL, STEEL_1006, LEAD, COPPER_OFHC, GILDING_METAL,
-    POLYMER_TIP, STEEL_42CRMO4, STEEL_ELASTIC, STEEL_BB)}
+    GELATIN_10PCT_4C, GELATIN_10PCT_4C_CARD, GELATIN_10PCT_4C_POLYNOMIAL, STEEL_1006, LEAD, LEAD_FLORES_JOHNSON,
+    COPPER_OFHC, GILDING_METAL, BRASS_FLORES_JOHNSON, POLYMER_TIP, STEEL_42CRMO4, STEEL_ELASTIC, STEEL_BB)}
 
 GELATIN_PRESETS = {"10pct-4C": GELATIN_10PCT_4C, "10pct-4C-card": GELATIN_10PCT_4C_CARD,
                    "10pct-4C-polynomial": GELATIN_10PCT_4C_POLYNOMIAL}

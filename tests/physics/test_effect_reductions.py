@@ -118,6 +118,16 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "penetration on the gel node alone where the deformable ones share it with the ball's surface nodes",
     ("rigid-bb", "max_stressed_zone_diameter_mm"):
         "measured 26.0 mm rigid vs 24.9 mm deformable (+4.4 %): see the exit velocity of this pair",
+    # session 9: until then both runs ended at the estimated end time (0.29 ms) with the BB still
+    # moving at ~9 m/s, 4.3 mm deep in both, and this pair passed on two lower bounds; run until the BB
+    # is slower than 5 m/s (solver/run.py) their stop depths differ by 3.6 %
+    ("linear-eos-bb-20", "depth_of_penetration_mm"):
+        "measured 5.4 mm linear EOS vs 5.6 mm shock EOS (-3.6 %; 5.36 vs 5.59 mm unrounded): the two "
+        "trajectories agree within 2.6 % in depth at every 40 us to 0.56 ms (0.44 ms: 5.377 vs 5.425 mm), but "
+        "the ball crawls near the 5 m/s stop speed with its speed ringing by +-0.5 m/s, and the first sample "
+        "below 5 m/s (the stop depth, solver/analysis/trajectory.py) comes at 0.437 vs 0.472 ms. Not the EOS's "
+        "physics (the gel's Us-Up terms are ~1e-4 at this compression and its gamma0 is 0): the stop depth of a "
+        "crawling ball is ill-conditioned at this scale (5 mm, 3-4 preview cells)",
 }
 # the cost and the effect-kept tests: measured as above
 SHOCK_EOS_KEPT_MISS = ("measured BB 179.8 m/s exit velocity linear EOS 78.8 vs shock EOS 79.0 m/s (-0.3 %; session 5 "

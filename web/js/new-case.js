@@ -315,6 +315,9 @@ function showEstimate(est, body) {
   }
   const chosen = presets[body.preset];
   document.getElementById("est-time").textContent = chosen ? fmtDuration(chosen.predicted_wall_s) : "–";
+  // the run goes on past the estimated end time while the bullet still moves (solver/estimate.py END_TIME_CAP)
+  document.getElementById("est-cap").textContent = chosen?.predicted_wall_s_at_end_time_cap != null
+    ? `${fmtDuration(chosen.predicted_wall_s_at_end_time_cap)} if the bullet goes on longer` : "–";
   document.getElementById("est-preset").textContent = (PRESET_TEXT[body.preset] || [body.preset])[0];
   document.getElementById("est-elements").textContent = chosen ? fmtInt(chosen.elements) : "–";
   document.getElementById("est-steps").textContent = chosen ? fmtInt(chosen.steps) : "–";

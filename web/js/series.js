@@ -30,6 +30,8 @@ export const KNOWN = {
   time_in_gelatin_ms: { label: "Time in the gelatin", digits: 3 },
   exit_time_ms: { label: "Time to exit", digits: 3 },
   stop_time_ms: { label: "Time to stop", digits: 3 },
+  speed_at_end_m_s: { label: "Speed when the run ended", digits: 3,
+    note: "the bullet had neither stopped nor left the block: its depth is a lower bound" },
   max_stressed_zone_diameter_mm: { label: "Widest stressed zone", digits: 3, note: "diameter of gelatin above the stress threshold" },
   max_channel_diameter_mm: { label: "Widest permanent channel", digits: 3 },
   energy_deposited_J: { label: "Energy left in the gelatin", digits: 3 },
@@ -117,7 +119,9 @@ export function headlineItems(headline, histories) {
     add("residual_velocity_m_s", { primary: true, note: "the bullet passed through the block" });
     delete hl.depth_of_penetration_mm;
   } else {
-    add("depth_of_penetration_mm", { primary: true, note: "the bullet stayed in the block" });
+    add("depth_of_penetration_mm", { primary: true, note: hl.speed_at_end_m_s != null
+      ? "reached when the run ended, the bullet still moving: a lower bound" : "the bullet stayed in the block" });
+    add("speed_at_end_m_s");
     delete hl.exit_velocity_m_s;
   }
   add("time_in_gelatin_ms", { note: exited ? "until the bullet left the block" : "simulated time" });

@@ -1,0 +1,65 @@
+"""A projectile still moving inside the block when the estimated end time is up has not stopped:
+the run goes on until it stops or leaves, up to END_TIME_CAP x the estimate, and where the cap ends
+it the result says the depth is a lower bound (solver/estimate.py, solver/run.py). A slow BB in a small block, so the
+run takes seconds."""
+import pytest
+
+import solver.estimate
+from solver.estimate import END_TIME_CAP
+from solver.run import run_case
+from solver.scene import parse_scene
+
+LEAN = {"vtkhdf": False, "vtp": False, "plots": False}
+
+
+def _scene():
+    return parse_scene({"title": "slow BB", "projectile": "bb-4.5", "impact_velocity_m_s": 60.0,
+                        "block": {"length_mm": 60, "width_mm": 20, "height_mm": 20}, "preset": "preview",
+                        "outputs": LEAN})
+
+
+def _run_with_estimate(tmp_path, monkeypatch, fraction):
+    scene = _scene()
+    estimate = solver.estimate.end_time(scene) * fraction
+    monkeypatch.setattr(solver.estimate, "end_time", lambda scene, path=None: estimate)
+    return run_case(scene, tmp_path / "out"), estimate
+
+
+def test_a_short_estimate_is_extended_until_the_projectile_stops(tmp_path, monkeypatch):
+    # the Poncelet estimate itself (0.83 ms) falls short of this slow BB's stop (measured: 12.6 m/s
+    # left at 0.83 ms, 25 mm deep; stopped at 1.44 ms, 28.0 mm, after three extensions)
+    s, estimate = _run_with_estimate(tmp_path, monkeypatch, 1.0)
+    t = s["timings"]
+    # stopped (5 m/s for 50 us), or below 5 m/s when a stretch ended (a ball rebounding in the elastic
+    # gel may not stay below it for 50 us)
+    assert t["stop_reason"] in ("the projectile stopped", "the projectile was slower than 5 m/s at the end time")
+    assert s["histories"]["speed_m_s"][-1] < 5.0
+    assert t["end_time_extensions"] >= 1
+    assert estimate * 1e3 < t["end_time_ms"] <= END_TIME_CAP * estimate * 1e3 * (1 + 1e-9)
+    h = s["headline"]
+    assert h["exited"] is False and "speed_at_end_m_s" not in h
+    assert h["depth_of_penetration_mm"] > 10.0
+
+
+def test_the_cap_ends_the_run_and_the_depth_is_marked_a_lower_bound(tmp_path, monkeypatch):
+    s, estimate = _run_with_estimate(tmp_path, monkeypatch, 0.3)
+    t = s["timings"]
+    assert "still moving" in t["stop_reason"], t["stop_reason"]
+    assert t["end_time_ms"] == pytest.approx(END_TIME_CAP * estimate * 1e3, rel=0.02)
+    assert s["headline"]["speed_at_end_m_s"] > 5.0
+
+
+def test_the_estimate_names_the_cap_and_its_price():
+    e = solver.estimate.estimate_scene(_scene())
+    assert e["end_time_cap_ms"] == pytest.approx(END_TIME_CAP * e["end_time_ms"])
+    for p in e["presets"].values():
+        assert p["predicted_wall_s_at_end_time_cap"] > p["predicted_wall_s"] > 0
+
+
+def test_a_scene_end_time_is_kept_exactly(tmp_path):
+    scene = _scene().model_copy(update={"end_time_ms": 0.05})
+    s = run_case(scene, tmp_path / "out")
+    assert s["timings"]["end_time_extensions"] == 0
+    assert s["timings"]["stop_reason"] == "end time reached"
+    assert 0.05 * (1 - 1e-9) <= s["timings"]["end_time_ms"] < 0.051    # to within the last step
+    assert s["headline"]["speed_at_end_m_s"] > 5.0       # a 50 us run: the BB is still moving
