@@ -74,7 +74,7 @@ class CaseRecorder:
             "bullet_vx", "bullet_vy", "bullet_vz", "bullet_axis_x", "bullet_axis_y", "bullet_axis_z",
             "bullet_wx", "bullet_wy", "bullet_wz", "bullet_kinetic_energy", "bullet_eroded_mass",
             "energy_kinetic", "energy_internal", "energy_hourglass", "energy_bulk_viscous", "energy_contact",
-            "energy_eroded", "energy_external_work", "energy_balance_error", "time_step")}
+            "energy_eroded", "energy_shed_kinetic", "energy_external_work", "energy_balance_error", "time_step")}
         self.zone: dict[str, list[float]] = {"time": [], "max_diameter": [], "section_diameter": []}
         names = {i: mat.name for i, mat in enumerate(m.materials)}
         self.writer = ResultWriter(out_dir / "result.vtkhdf", m.x0, m.conn, self.material_id,
@@ -190,6 +190,7 @@ class CaseRecorder:
                            ("energy_kinetic", a.kinetic * f), ("energy_internal", a.internal * f),
                            ("energy_hourglass", a.hourglass * f), ("energy_bulk_viscous", a.bulk_viscous * f),
                            ("energy_contact", a.contact * f), ("energy_eroded", a.eroded_internal * f),
+                           ("energy_shed_kinetic", a.shed_kinetic * f),
                            ("energy_external_work", a.external_work * f),
                            ("energy_balance_error", a.balance_error), ("time_step", sim.dt)):
             self.h[key].append(float(value))

@@ -9,13 +9,22 @@ crushed below Material.erosion_volume_ratio of its volume (past the shock EOS's 
 inverted one die at once; for the others the stress is not removed at once:
 it is scaled by a factor that starts at 0.8 and is multiplied by 0.8 every cycle until it drops
 below 0.1 (about 10 cycles), as OpenRadioss does for failed solids (fail_johnson.F, Ifail_so=1),
-which avoids the force shock of instant deletion. Its nodes keep their mass; the internal energy
-it holds when it dies is booked as eroded energy by the audit.
+which avoids the force shock of instant deletion. The internal energy it holds when it dies is
+booked as eroded energy by the audit.
+
+Its nodes keep their mass (as in LS-DYNA and Radioss), except where a deformable projectile sheds
+it (shed_eroded_mass): an eroded lead or jacket element is a fragment that flies off, and its mass
+share left on the nodes it shared with the live remnant would ride on with the remnant (measured on
+the V-MAX at 918 m/s: live elements 0.96 g, moving mass 1.7 g at 0.3 ms, at rest at 175.6 mm; shed,
+1.02 g and 144.5 mm, session 9). There its share leaves those
+nodes, with the momentum and the kinetic energy it carries (booked as eroded energy); a node no live
+element holds any more keeps the share of its last element and flies on as a free fragment.
 """
 import numba
 import numpy as np
 
 from solver.kernels.hex8 import FASTMATH
+from solver.materials.params import RHO0
 
 ALIVE = 1.0
 FIRST_RAMP = 0.8
@@ -67,6 +76,33 @@ def cockcroft_latham_increment(sxx, syy, szz, sxy, syz, szx, pressure, d_plastic
     if s1 <= 0.0:
         return 0.0
     return s1 * d_plastic / critical_work
+
+
+@numba.njit(cache=True)
+def shed_eroded_mass(elements, shed, alive, conn, material, mp, vol0, mass, v, node_slot_ptr, node_slots):
+    """Take the lumped-mass share (rho0 V0 / 8) of every newly eroded element of `elements` off
+    those of its nodes that a live element still holds (module docstring). shed[i] marks elements[i]
+    as done. Returns (kinetic energy [J], mass [kg]) taken off."""
+    kinetic = 0.0
+    taken = 0.0
+    for i in range(elements.shape[0]):
+        e = elements[i]
+        if shed[i] or alive[e] > 0.0:
+            continue
+        shed[i] = True
+        share = mp[material[e], RHO0] * vol0[e] / 8.0
+        for a in range(8):
+            n = conn[e, a]
+            held = False
+            for k in range(node_slot_ptr[n], node_slot_ptr[n + 1]):
+                if alive[node_slots[k] // 8] > 0.0:
+                    held = True
+                    break
+            if held and mass[n] > share:       # the live elements' shares stay
+                mass[n] -= share
+                kinetic += 0.5 * share * (v[n, 0] * v[n, 0] + v[n, 1] * v[n, 1] + v[n, 2] * v[n, 2])
+                taken += share
+    return kinetic, taken
 
 
 # the three edge neighbours of each hex corner, ordered so that the corner's Jacobian

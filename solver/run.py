@@ -59,7 +59,10 @@ def run_case(scene: Scene, out_dir: Path | str, progress: Callable[[dict], None]
     t_cap = end_time_cap(scene, t_estimate)     # the end time goes on past the estimate (see there)
     extensions = 0
     recorder = CaseRecorder(case, out_dir, t_end)
-    sim = Simulation(case.model, contact=case.contact, rigid=case.rigid)
+    # a deformable projectile's eroded elements are fragments: their mass leaves the remnant
+    # (solver/erosion.shed_eroded_mass); a rigid one never erodes (its elements carry no stress)
+    sim = Simulation(case.model, contact=case.contact, rigid=case.rigid,
+                     shedding_elements=case.projectile_element_ids if case.rigid is None else None)
     compile_started = wallclock.perf_counter()
     sim.start()
     compile_s = wallclock.perf_counter() - compile_started
@@ -106,6 +109,7 @@ def run_case(scene: Scene, out_dir: Path | str, progress: Callable[[dict], None]
     provenance = {"version": __version__, "commit": _git_commit(), "threads": numba.get_num_threads(),
                   "numba": numba.__version__, "numpy": np.__version__, **{k: str(v) for k, v in timings.items()}}
     summary = recorder.finish(sim, timings, provenance)
+    summary["model"]["projectile_mass_shed_g"] = sim.shed_mass * recorder.factor * 1e3
     summary["timings"]["total_s"] = wallclock.perf_counter() - started
     (out_dir / "summary.json").write_text(json.dumps(summary, indent=1, allow_nan=False, default=_json_default))
     if progress is not None:

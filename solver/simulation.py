@@ -20,6 +20,7 @@ from solver.errors import Cancelled, CaseError
 from solver.kernels.cycle import (CONTACT_DT, KINETIC_NOW, MAX_PENETRATION, N_WORK, STATUS_CONTACT_OVERFLOW,
                                   STATUS_DT_COLLAPSE, STATUS_NONFINITE, STATUS_OK, WORK_CONTACT, WORK_EXTERNAL,
                                   WORK_WALL, energy_sums, run_cycles)
+from solver.erosion import shed_eroded_mass
 from solver.kernels.element_pass import CHUNK, element_pass
 from solver.kernels.node_pass import N_SUMS, NODE_CHUNK
 from solver.contact.pairs import N_PAIR_COLUMNS, N_STATE_COLUMNS, new_contact_state
@@ -39,6 +40,9 @@ class EnergyAudit:
     eroded_kinetic: float        # kinetic energy of nodes no live element holds (part of `kinetic`)
     external_work: float
     balance_error: float
+    # kinetic energy the eroded elements of a deformable projectile took off the remnant's nodes
+    # (solver/erosion.shed_eroded_mass); gone with the fragments, booked like eroded_internal
+    shed_kinetic: float = 0.0
 
     def total(self) -> float:
         return self.kinetic + self.internal + self.hourglass + self.bulk_viscous + self.contact
@@ -111,7 +115,8 @@ class Simulation:
     balance error exceeds it (None: never)."""
 
     def __init__(self, model: Model, *, dt_floor_fraction: float = 0.01, dt_cap: float = 1e-3,
-                 max_energy_error: float | None = 0.25, contact=None, rigid=None):
+                 max_energy_error: float | None = 0.25, contact=None, rigid=None,
+                 shedding_elements: np.ndarray | None = None):
         self.model = model
         m = model
         self.contact = contact
@@ -137,10 +142,25 @@ class Simulation:
         self.chunk_sums = np.zeros((math.ceil(m.n_nodes / NODE_CHUNK), N_SUMS))
         self.initial_energy: float | None = None
         self.wall_seconds = 0.0
+        # elements whose mass leaves with them when they erode (a deformable projectile's fragments,
+        # solver/erosion.shed_eroded_mass), what they took off so far
+        self.shedding_elements = (np.zeros(0, np.int64) if shedding_elements is None
+                                  else np.ascontiguousarray(shedding_elements, dtype=np.int64))
+        self._shed = np.zeros(len(self.shedding_elements), dtype=np.bool_)
+        self.shed_kinetic = 0.0
+        self.shed_mass = 0.0
 
     # ------------------------------------------------------------------------------------
     def _cycles(self, max_steps: int, t_end: float) -> None:
         m = self.model
+        if len(self.shedding_elements):
+            # before the cycles, so that their kinetic energy sum already has the lighter nodes when
+            # the audit books what was taken off (the elements that die in these cycles are taken
+            # at the next call: at most one history interval later in run_case)
+            kinetic, taken = shed_eroded_mass(self.shedding_elements, self._shed, m.alive, m.conn, m.material,
+                                              m.mat_params, m.vol0, m.mass, m.v, m.node_slot_ptr, m.node_slots)
+            self.shed_kinetic += kinetic
+            self.shed_mass += taken
         dt_floor = 0.0 if self.dt_initial is None else self.dt_floor_fraction * self.dt_initial
         wall_on = m.wall_z is not None
         started = wallclock.perf_counter()
@@ -259,9 +279,9 @@ class Simulation:
         if record_initial or self.initial_energy is None:
             self.initial_energy = now - external
         reference = self.initial_energy + external
-        error = (now + eroded) / reference - 1.0 if reference != 0.0 else 0.0
+        error = (now + eroded + self.shed_kinetic) / reference - 1.0 if reference != 0.0 else 0.0
         return EnergyAudit(self.time, kinetic, internal, hourglass, viscous, contact, eroded,
-                           free_kinetic, external, error)
+                           free_kinetic, external, error, self.shed_kinetic)
 
     @property
     def contact_search_builds(self) -> int:

@@ -351,9 +351,10 @@ LEAD = Material(
 # The other published lead set (§2b), with the failure criterion it was published with: a
 # stronger, strain-rate sensitive lead whose stretched parts fail on Cockcroft-Latham work while
 # compressed parts flow on. For custom projectiles and sensitivity studies; the library bullets use
-# LEAD. Measured on the V-MAX at 918 m/s (preview, quarter model, session 9; the jacket on
-# BRASS_FLORES_JOHNSON at the same time): 59 % of the mass eroded against 76 % with LEAD, frontal area
-# 3.1x against 4.4x, depth at 0.94 ms 162 vs 168 mm (still moving at 37 / 33 m/s).
+# LEAD. Measured on the V-MAX at 918 m/s (preview, quarter model, session 9, before eroded fragments
+# shed their mass; the jacket on BRASS_FLORES_JOHNSON at the same time): 59 % of the mass eroded
+# against 76 % with LEAD, frontal area 3.1x against 4.4x, depth at 0.94 ms 162 vs 168 mm (still
+# moving at 37 / 33 m/s).
 LEAD_FLORES_JOHNSON = LEAD.with_(
     name="lead-flores-johnson",
     description="Lead; Flores-Johnson et al. 2011 JC strength with Cockcroft-Latham failure (Wc 175 MPa)",
