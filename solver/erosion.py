@@ -2,9 +2,10 @@
 
 An element fails when its equivalent plastic strain reaches the material's critical value
 (0.9 for gelatin), when the Cockcroft-Latham work of its Gauss points reaches the material's
-critical value (selective-reduced metals, Material.erosion_cockcroft_latham), or when its volume inverts; a gel element next to a rigid projectile also fails
-when one of its corners inverts (corner_inverted, checked by the contact, solver/contact/step.py),
-and a gel cell flattened to a sliver (Material.erosion_distortion) starts to fail too. A cell
+critical value (selective-reduced metals, Material.erosion_cockcroft_latham), or when its volume
+inverts; a gel element next to a rigid projectile also fails when one of its corners inverts
+(corner_inverted, checked by the contact, solver/contact/step.py), and a gel cell flattened to a
+sliver (Material.erosion_distortion) starts to fail too. A cell
 crushed below Material.erosion_volume_ratio of its volume (past the shock EOS's range) and an
 inverted one die at once; for the others the stress is not removed at once:
 it is scaled by a factor that starts at 0.8 and is multiplied by 0.8 every cycle until it drops
@@ -16,9 +17,9 @@ Its nodes keep their mass (as in LS-DYNA and Radioss), except where a deformable
 it (shed_eroded_mass): an eroded lead or jacket element is a fragment that flies off, and its mass
 share left on the nodes it shared with the live remnant would ride on with the remnant (measured on
 the V-MAX at 918 m/s: live elements 0.96 g, moving mass 1.7 g at 0.3 ms, at rest at 175.6 mm; shed,
-1.02 g and 144.5 mm, session 9). There its share leaves those
-nodes, with the momentum and the kinetic energy it carries (booked as eroded energy); a node no live
-element holds any more keeps the share of its last element and flies on as a free fragment.
+1.02 g and 144.5 mm, session 9). There its share leaves those nodes, with the momentum and the
+kinetic energy it carries (booked as eroded energy); a node no live element holds any more keeps
+the share of its last element and flies on as a free fragment.
 """
 import numba
 import numpy as np

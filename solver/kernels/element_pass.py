@@ -51,7 +51,8 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
     solver/reference/materials.py) are skipped by the one-point loop and done after it, chunk by
     chunk, by the fully integrated element of hex8_selective.py, with their Gauss-point state in
     integration_points = (slot per element, deviatoric stress, plastic strain, temperature,
-    Cockcroft-Latham damage; Model.integration_point_arrays); they have no hourglass modes and take no hourglass control.
+    Cockcroft-Latham damage; Model.integration_point_arrays); they have no hourglass modes and take
+    no hourglass control.
     """
     n_elements = conn.shape[0]
     n_chunks = chunk_dt.shape[0]

@@ -116,7 +116,8 @@ def vmax_918() -> list[VerifyResult]:
                   "spin": False, "block": BLOCK_300, "preset": "preview"})
     h = s["headline"]
     detail = (f"depth {h['depth_of_penetration_mm']} mm, exited {h['exited']}, {s['model']['preset']} preset, "
-              f"eroded {100 * h['eroded_projectile_mass_fraction']:.0f} % of the mass, stop: {s['timings']['stop_reason']}")
+              f"eroded {100 * h['eroded_projectile_mass_fraction']:.0f} % of the mass, "
+              f"stop: {s['timings']['stop_reason']}")
     stopped_at = _depth_mm(s) if not h["exited"] else float("inf")
     stops = _below("v-max-stops-in-first-half", stopped_at, BLOCK_300["length_mm"] / 2, "mm", detail=detail)
     if h.get("speed_at_end_m_s") is not None:      # still moving when the run ended: not shown to stop there
