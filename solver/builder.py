@@ -79,6 +79,9 @@ class CaseModel:
     impact_velocity: np.ndarray       # (3,) [m/s]
     spin_rate: float                  # [rad/s]
     initial_axis: np.ndarray | None = None   # (3,) the bullet's axis (nose direction) at t = 0, yaw included
+    # faces on the planes where the coarsened far field meets finer columns (NodeTies.hidden_faces):
+    # they look like boundary faces but are inside the block; a drawn surface leaves them out
+    interface_faces: np.ndarray | None = None
 
 
 def _gelatin(scene: Scene, shock_eos: bool) -> Material:
@@ -111,7 +114,7 @@ def build_case(scene: Scene) -> CaseModel:
     symmetry = effects.model_extent
     info = scene.projectile_info()
     params = gel_mesh_parameters(scene, preset)
-    gel_mesh = graded_block(**params, symmetry=symmetry)
+    gel_mesh = graded_block(**params, symmetry=symmetry, far_field_coarsening=effects.far_field_coarsening)
     ox, oy = (c * 1e-3 for c in scene.impact_offset_mm)
     gel_nodes = gel_mesh.nodes - np.array([ox, oy, 0.0])     # the shot line stays at x = y = 0
 
@@ -143,6 +146,8 @@ def build_case(scene: Scene) -> CaseModel:
                                        1 + pmesh.element_region.astype(np.int32)])
     model = build_model(nodes, elements, element_material, materials, strain_rate=effects.strain_rate,
                         thermal_softening=effects.thermal_softening)
+    if gel_mesh.ties is not None:         # gel nodes come first: mesh node ids are model node ids
+        model.tie_hanging_nodes(gel_mesh.ties.slaves, gel_mesh.ties.masters, gel_mesh.ties.weights)
     is_projectile_element = model.material > 0
     projectile_element_ids = np.flatnonzero(is_projectile_element)
     gel_element_ids = np.flatnonzero(~is_projectile_element)
@@ -207,7 +212,8 @@ def build_case(scene: Scene) -> CaseModel:
     return CaseModel(scene, effects, preset, model, contact, rigid, projectile, projectile_node_ids,
                      projectile_element_ids, gel_element_ids, params["length"],
                      0.5 * max(params["width"], params["height"]), params["fine_size"], symmetry,
-                     velocity, spin_rate, initial_axis=R @ np.array([0.0, 0.0, 1.0]))
+                     velocity, spin_rate, initial_axis=R @ np.array([0.0, 0.0, 1.0]),
+                     interface_faces=None if gel_mesh.ties is None else gel_mesh.ties.hidden_faces)
 
 
 def _rigid_set(model: Model, nodes: np.ndarray, velocity, omega, symmetry: str) -> RigidSet:

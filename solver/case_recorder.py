@@ -81,7 +81,7 @@ class CaseRecorder:
                                    scene_json=scene.model_dump(mode="json"), effects=case.effects.as_list())
         outputs = scene.outputs
         self.browser = BrowserExporter(out_dir / "web", m.x0, m.conn, self.material_id, symmetry=case.symmetry,
-                                       material_names=names) if outputs.vtp else None
+                                       material_names=names, hidden_faces=case.interface_faces) if outputs.vtp else None
         self.sections: list[dict] = []
         self.depth = 0.0
         self.speed = float(np.linalg.norm(case.impact_velocity))
@@ -362,7 +362,9 @@ class CaseRecorder:
             "effects": [{**d, "on": d["value"] not in (False, "off")} for d in case.effects.as_list()],
             "model": {"extent": case.symmetry, "elements": m.n_elements, "nodes": m.n_nodes,
                       "element_size_mm": case.fine_size * 1e3, "preset": scene.preset,
-                      "rigid_projectile": case.rigid is not None},
+                      "rigid_projectile": case.rigid is not None,
+                      # far-field z coarsening (solver/mesh/block.py): hanging nodes tied to coarser columns
+                      "tied_nodes": int(len(m.tie_slaves))},
             "files": files,
             "timings": timings,
         }

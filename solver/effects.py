@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
+from solver.mesh.block import PROTECTED_RADII
 from solver.reference.materials import JohnsonCook, J2LinearHardening, LIBRARY as MATERIALS
 from solver.scene import Scene
 
@@ -40,6 +41,7 @@ class Effects:
     friction: bool
     spin: bool
     decisions: list[Decision] = field(default_factory=list)
+    far_field_coarsening: bool = False   # longer z cells far from the shot line (solver/mesh/block.py)
 
     def as_list(self) -> list[dict]:
         return [asdict(d) for d in self.decisions]
@@ -131,4 +133,9 @@ def plan_effects(scene: Scene) -> Effects:
     friction = decide("friction", scene.friction_coefficient > 0.0,
                       f"Coulomb friction μ = {scene.friction_coefficient:g} requested" if scene.friction_coefficient > 0
                       else "frictionless contact (μ = 0)")
-    return Effects(extent, bool(rigid), bool(shock), bool(thermal), bool(rate), bool(friction), bool(spin), decisions)
+    coarsening = decide("far_field_coarsening", True,
+                        f"cells more than {PROTECTED_RADII:g} fine-zone radii from the shot line, where the "
+                        "gel only carries elastic waves, are 2-8x longer along the shot line (as long as "
+                        "they are wide): fewer elements, same mesh where the bullet and the stressed zone are")
+    return Effects(extent, bool(rigid), bool(shock), bool(thermal), bool(rate), bool(friction), bool(spin), decisions,
+                   bool(coarsening))

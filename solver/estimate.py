@@ -52,9 +52,11 @@ def gel_mesh_parameters(scene: Scene, preset: AccuracyPreset) -> dict:
                 max_size=preset.max_element_size, depth_growth=preset.depth_growth)
 
 
-def estimate_elements(scene: Scene, preset_name: str, symmetry: str) -> tuple[int, int, float]:
+def estimate_elements(scene: Scene, preset_name: str, symmetry: str,
+                      far_field_coarsening: bool = False) -> tuple[int, int, float]:
     """(gel elements, gel nodes, finest size [m]) without building the mesh."""
-    return estimate_block_counts(**gel_mesh_parameters(scene, PRESETS[preset_name]), symmetry=symmetry)
+    return estimate_block_counts(**gel_mesh_parameters(scene, PRESETS[preset_name]), symmetry=symmetry,
+                                 far_field_coarsening=far_field_coarsening)
 
 
 def cost_model_path() -> Path:
@@ -197,7 +199,7 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
     fraction = {"full": 1.0, "half": 0.5, "quarter": 0.25}[effects.model_extent]
     presets = {}
     for name, preset in PRESETS.items():
-        elements, nodes, finest = estimate_elements(scene, name, effects.model_extent)
+        elements, nodes, finest = estimate_elements(scene, name, effects.model_extent, effects.far_field_coarsening)
         n_radius = preset.projectile_elements_per_radius
         projectile = int(fraction * 12 * n_radius ** 2 * max(1.0, info.length / info.diameter) * 2 * n_radius)
         dt = stable_time_step(scene, name, effects.rigid_projectile, finest)

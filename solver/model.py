@@ -17,6 +17,7 @@ from solver.reference.materials import Material
 X_DOF, Y_DOF, Z_DOF = 1, 2, 4
 ALL_DOFS = X_DOF | Y_DOF | Z_DOF
 RIGID_NODE = 8          # the node belongs to a rigid body: the rigid-body update moves it
+TIED_NODE = 16          # a hanging node tied to an edge (solver/kernels/ties.py moves it)
 
 
 class ModelError(ValueError):
@@ -84,6 +85,13 @@ class Model:
     ip_damage: np.ndarray                # (n_sr, 8) Cockcroft-Latham damage W / W_c (solver/erosion.py)
     node_sets: dict[str, np.ndarray] = field(default_factory=dict)
     element_sets: dict[str, np.ndarray] = field(default_factory=dict)
+    # tied hanging nodes (tie_hanging_nodes): slave i moves as (1 - w_i) x[masters[i, 0]] + w_i x[masters[i, 1]]
+    tie_slaves: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    tie_masters: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
+    tie_weights: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    tie_force: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))   # (nn, 3) scratch when tied
+    # the mass the contact sees (nn,): `mass`, except that a tied node keeps the share it passed on
+    contact_mass: np.ndarray = field(default_factory=lambda: np.zeros(0))
     original_element: np.ndarray | None = None   # mesh index of each stored element
     # numerical controls
     hourglass_coef: float = 0.1    # FB viscous hourglass coefficient (LS-DYNA QM / Radioss h default)
@@ -113,6 +121,46 @@ class Model:
         """The selective-reduced elements' state as the element pass takes it."""
         return (self.integration_point_slot, self.ip_dev_stress, self.ip_plastic_strain, self.ip_temperature,
                 self.ip_damage)
+
+    def tie_arrays(self) -> tuple:
+        """The tied hanging nodes as the time loop takes them (solver/kernels/ties.py)."""
+        return self.tie_slaves, self.tie_masters, self.tie_weights, self.tie_force, self.contact_mass
+
+    def tie_hanging_nodes(self, slaves, masters, weights) -> None:
+        """Tie each slave to the edge masters[i, 0] -> masters[i, 1] at the fraction weights[i].
+
+        The slave's lumped mass moves to its masters ((1 - w) and w of it; the slave keeps 0, so
+        sums of nodal mass and kinetic energy count it once), and it is marked TIED_NODE. The
+        contact sees the slave with its own share (contact_mass): a bullet that reaches the
+        coarsened far field pushes it with a finite compliance, 1 / m_s instead of the tied
+        node's true (1 - w)^2 / m_0 + w^2 / m_1 (about 4x smaller), so the kinematic contact
+        removes a penetration there over a few steps instead of one; the force reaches the
+        masters through tie_gather. The
+        slaves must sit on their edges (checked: the tie would otherwise move them at the start)
+        and no master may itself be a slave."""
+        slaves = np.asarray(slaves, dtype=np.int64)
+        masters = np.asarray(masters, dtype=np.int64).reshape(-1, 2)
+        weights = np.asarray(weights, dtype=np.float64)
+        if len(slaves) == 0:
+            return
+        if len(self.tie_slaves):
+            raise ModelError("the model already has tied nodes")
+        if np.isin(masters, slaves).any():
+            raise ModelError("a tied node's master is itself tied")
+        on_edge = (1 - weights)[:, None] * self.x0[masters[:, 0]] + weights[:, None] * self.x0[masters[:, 1]]
+        miss = np.linalg.norm(on_edge - self.x0[slaves], axis=1)
+        edge = np.linalg.norm(self.x0[masters[:, 1]] - self.x0[masters[:, 0]], axis=1)
+        if (miss > 1e-9 * edge).any():
+            bad = int(np.argmax(miss / edge))
+            raise ModelError(f"tied node {slaves[bad]} is {miss[bad]:.3e} m off its edge")
+        self.contact_mass = self.mass.copy()
+        np.add.at(self.mass, masters[:, 0], (1 - weights) * self.mass[slaves])
+        np.add.at(self.mass, masters[:, 1], weights * self.mass[slaves])
+        self.contact_mass[masters] = self.mass[masters]
+        self.mass[slaves] = 0.0
+        self.constrained[slaves] |= np.uint8(TIED_NODE)
+        self.tie_slaves, self.tie_masters, self.tie_weights = slaves, masters, weights
+        self.tie_force = np.zeros((self.n_nodes, 3))
 
     # ---- boundary conditions -------------------------------------------------------------
     def constrain(self, nodes: np.ndarray, dofs: int, velocity: tuple[float, float, float] | None = None):

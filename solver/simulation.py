@@ -173,7 +173,7 @@ class Simulation:
             self.chunk_dt, self.chunk_dt_element, self.chunk_died, self.chunk_sums, self.work_totals,
             self.contact is not None, *self._contact_args[:2], self._contact_count, self._contact_stats,
             self.rigid is not None, self._rigid_args,
-            m.integration_point_arrays())
+            m.integration_point_arrays(), m.tie_arrays())
         self.wall_seconds += wallclock.perf_counter() - started
         self.time, self.dt, self.steps = time, dt, self.steps + steps
         self.dt_element = element

@@ -15,6 +15,7 @@ from solver.kernels.element_pass import element_pass
 from solver.contact.step import SEARCH_TRAVEL, STAT_TOO_MANY
 from solver.kernels.node_pass import (N_SUMS, SUM_EXTERNAL_WORK, SUM_KINETIC, SUM_NONFINITE, SUM_SPEED2_MAX,
                                       SUM_WALL_WORK, node_pass)
+from solver.kernels.ties import tie_gather, tie_scatter
 from solver.rigid.body import rigid_update
 
 # work_totals slots
@@ -38,7 +39,7 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
                hourglass_previous, bulk_visc_previous, hourglass_coef, q_quadratic, q_linear, wall_on, wall_z,
                chunk_dt, chunk_dt_element, chunk_died, chunk_sums, work_totals,
                contact_on, contact, contact_params, contact_count, contact_stats,
-               rigid_on, rigid, integration_points):
+               rigid_on, rigid, integration_points, ties):
     """Advance until max_steps cycles are done or time reaches t_end.
 
     work_totals (N_WORK,) accumulates external work, wall work, contact work; holds the kinetic
@@ -46,7 +47,9 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
     contact: tuple of the contact arrays (solver.simulation builds it), contact_count[0] the
     number of nodes carrying contact forces; rigid: (state, inverse inertia, offsets, nodes,
     dof mask) of a rigid projectile; integration_points: the state of the selective-reduced
-    elements (Model.integration_point_arrays, solver/kernels/hex8_selective.py).
+    elements (Model.integration_point_arrays, solver/kernels/hex8_selective.py); ties: (slaves,
+    masters, weights, tie_force, contact mass) of tied hanging nodes (Model.tie_arrays,
+    solver/kernels/ties.py).
     Returns (time, dt_old, steps, status, element, died): status STATUS_*; element is the
     element setting the time step (or at fault); died counts elements eroded in these cycles.
     """
@@ -55,6 +58,11 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
      tn_origin, tn_cell, tn_dims, tn_ptr, tn_ids, projectile_faces, projectile_nodes,
      touched, touched_flag, v_old, masters, signs, slaves, g_origin, g_dims, g_ptr, g_ids, g_fill,
      pairs, contact_state, candidates, search, predicted_x, sweep_disp) = contact
+    tie_slaves, tie_masters, tie_weights, tie_force, tie_contact_mass = ties
+    ties_on = tie_slaves.shape[0] > 0
+    # the contact sees a tied node with its own lumped mass (ties.py); its contact force goes to
+    # the masters through tie_gather
+    contact_mass = tie_contact_mass if ties_on else mass
     steps = 0
     died = 0
     dt_element = -1
@@ -85,7 +93,7 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
         # overshoot t_end by less than one step instead
         if contact_on:
             n_touched, dt_limit = contact_step(
-                x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_owner, face_other,
+                x, v, contact_mass, alive, node_slot_ptr, node_slots, face_nodes, face_owner, face_other,
                 tf_origin, tf_cell, tf_dims, tf_ptr, tf_ids, tn_origin, tn_cell, tn_dims, tn_ptr, tn_ids,
                 projectile_faces, projectile_nodes, contact_params[C_RIGID] > 0.0, contact_params[C_RADIUS],
                 contact_params[C_MARGIN], contact_params[C_SEARCH_SLACK], contact_params[C_FRICTION], dt_new,
@@ -100,8 +108,13 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
             if contact_stats[STAT_TOO_MANY] > 0.0:
                 # stop on the step it happened (the next contact pass resets the stats)
                 return time, dt_old, steps, STATUS_CONTACT_OVERFLOW, dt_element, died
+        if ties_on:
+            tie_gather(tie_slaves, tie_masters, tie_weights, element_forces_flat, node_slot_ptr, node_slots,
+                       external_force, tie_force)
         node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots, external_force,
-                  dt_old, dt_new, wall_on, wall_z, chunk_sums)
+                  tie_force, dt_old, dt_new, wall_on, wall_z, chunk_sums)
+        if ties_on:
+            tie_scatter(tie_slaves, tie_masters, tie_weights, x, v)
         rigid_kinetic = 0.0
         if rigid_on:
             state, inv_inertia, offsets, rigid_nodes, dof_mask = rigid

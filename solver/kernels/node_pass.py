@@ -25,9 +25,12 @@ N_SUMS = 5
 
 @numba.njit(parallel=True, fastmath=NODE_FASTMATH, cache=True)
 def node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots, external_force,
-              dt_old, dt_new, wall_on, wall_z, chunk_sums):
+              tie_force, dt_old, dt_new, wall_on, wall_z, chunk_sums):
     """Advance velocities and positions. constrained (nn,) uint8: bit i set = DOF i prescribed;
-    bit 3 (value 8): the node belongs to a rigid body and is skipped here.
+    bit 3 (value 8): the node belongs to a rigid body and is skipped here; bit 4 (value 16): a
+    tied hanging node, skipped here and moved by solver/kernels/ties.tie_scatter.
+    tie_force (nn, 3): the forces of tied slaves passed to their masters (tie_gather), or an
+    empty (0, 3) array for a model without ties.
 
     chunk_sums[c] = (kinetic energy at t_n, external work of constraints over the step,
     wall work over the step, count of non-finite velocities, largest squared speed v_{n+1/2}^2
@@ -35,6 +38,7 @@ def node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_
     n_nodes = x.shape[0]
     n_chunks = chunk_sums.shape[0]
     dt_half_sum = 0.5 * (dt_old + dt_new)
+    ties_on = tie_force.shape[0] == n_nodes
     for chunk in prange(n_chunks):
         kinetic = 0.0
         external_work = 0.0
@@ -49,8 +53,10 @@ def node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_
                 fy += element_forces_flat[slot, 1]
                 fz += element_forces_flat[slot, 2]
             bits = constrained[n]
-            if bits & 8:
-                continue            # a rigid body's node: moved by the rigid-body update
+            if bits & 24:
+                continue            # a rigid body's node (moved by the rigid-body update) or a tied one
+            if ties_on:
+                fx += tie_force[n, 0]; fy += tie_force[n, 1]; fz += tie_force[n, 2]
             m = mass[n]
             inv_m = 1.0 / m
             vx0 = v[n, 0]; vy0 = v[n, 1]; vz0 = v[n, 2]

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .hexmesh import HexMesh
+from .hexmesh import HexMesh, NodeTies
 
 SYMMETRIES = ("full", "half", "quarter")
 
@@ -25,6 +25,17 @@ _EDGE_TOL = 1e-9
 # Growing cells are generated one by one; this bounds the work for nonsense requests
 # (growth 1 + 1e-9 without a cap) so the estimate stays instant.
 _MAX_GROWING_CELLS = 100_000
+
+# Far-field z coarsening (``far_field_coarsening=True``): a column of cells (one x-y cell over
+# the block's length) whose larger transverse size is at least m times the z size takes cells of
+# m z cells (m = 2, 4, 8; never above max_size), so the graded region's flat 8 x 8 x 1.9 mm
+# cells become 8 x 8 x 7.5 mm ones. Columns nearer the shot line than PROTECTED_RADII fine radii
+# keep the fine z spacing: the stressed zone's edge (13-27 mm from the line in the 7N6 and
+# V-MAX runs) and everything the projectile touches stay on the fine mesh. Where columns of
+# different levels meet, the finer column's extra nodes hang on the coarser column's vertical
+# edges and are tied to them (NodeTies; solver/kernels/ties.py).
+Z_LEVELS = (1, 2, 4, 8)
+PROTECTED_RADII = 1.5
 
 
 # --------------------------------------------------------------------------- 1-D spacing
@@ -155,8 +166,13 @@ def estimate_block_counts(
     depth_growth: float = 1.0,
     depth_fine_length: float | None = None,
     symmetry: str = "full",
+    far_field_coarsening: bool = False,
 ) -> tuple[int, int, float]:
-    """``(n_elements, n_nodes, min_size)`` of :func:`graded_block` without building it."""
+    """``(n_elements, n_nodes, min_size)`` of :func:`graded_block` without building it.
+
+    With ``far_field_coarsening`` the node count is the tensor grid's (an upper bound: the
+    coarsened columns' dropped nodes are not subtracted); the element count is exact.
+    Cost: a few operations per pair of transverse runs, so even absurd requests stay instant."""
     _check_symmetry(symmetry)
     runs = _block_axes_runs(
         length, width, height, fine_size, fine_radius, growth, max_size, depth_growth,
@@ -169,7 +185,39 @@ def estimate_block_counts(
     n_elements = cells[0] * cells[1] * cells[2]
     n_nodes = (cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1)
     min_size = min(s for r in runs for s, _ in r)
+    if far_field_coarsening and cells[0] * cells[1] <= 4_000_000:
+        x_runs, y_runs, _ = runs
+        nz = cells[2]
+        xs = runs_to_coordinates(x_runs, width / 2)
+        ys = runs_to_coordinates(y_runs, height / 2)
+        levels = column_z_levels(mirrored(xs) if mirror_x else xs, mirrored(ys) if mirror_y else ys,
+                                 fine_size, fine_radius, max_size)
+        n_elements = int(sum(int(np.count_nonzero(levels == m)) * math.ceil(nz / m) for m in Z_LEVELS))
     return n_elements, n_nodes, min_size
+
+
+def column_z_levels(xs: np.ndarray, ys: np.ndarray, z_size: float, fine_radius: float,
+                    max_size: float | None) -> np.ndarray:
+    """(ncx, ncy) z coarsening level of each column of cells (see Z_LEVELS, PROTECTED_RADII).
+
+    A column takes the largest level m with m * z_size <= its larger transverse size and
+    <= max_size; columns whose nearest point is within PROTECTED_RADII * fine_radius of the
+    shot line (x = y = 0) keep level 1."""
+    dx, dy = np.diff(xs), np.diff(ys)
+
+    def nearest(coords):      # distance of each cell interval from 0
+        lo, hi = coords[:-1], coords[1:]
+        return np.where((lo <= 0.0) & (hi >= 0.0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
+
+    transverse = np.maximum.outer(dx, dy)
+    cap = math.inf if max_size is None else max_size
+    levels = np.ones(transverse.shape, dtype=np.int64)
+    for m in Z_LEVELS[1:]:
+        fits = (m * z_size <= transverse * (1 + _EDGE_TOL)) & (m * z_size <= cap * (1 + _EDGE_TOL))
+        levels[fits] = m
+    distance = np.hypot.outer(nearest(xs), nearest(ys))
+    levels[distance < PROTECTED_RADII * fine_radius * (1 - _EDGE_TOL)] = 1
+    return levels
 
 
 def graded_block(
@@ -184,6 +232,7 @@ def graded_block(
     depth_fine_length: float | None = None,
     symmetry: str = "full",
     region: str = "gelatin",
+    far_field_coarsening: bool = False,
 ) -> HexMesh:
     """Gelatin block, fine around the shot line and graded towards the sides.
 
@@ -196,6 +245,10 @@ def graded_block(
     ``side_xmax``, ``side_ymin``, ``side_ymax``, and the symmetry planes ``sym_x`` (quarter)
     and ``sym_y`` (half, quarter). Element set ``shot_line_core``: centroid within
     ``fine_radius`` of the z axis. ``mesh.grid`` holds the 1-D coordinates ``(xs, ys, zs)``.
+
+    ``far_field_coarsening``: columns far from the shot line take coarser z cells (see
+    Z_LEVELS); the mesh then carries the ties of its hanging nodes (``mesh.ties``) and ``grid``
+    holds the fine grid lines (a coarsened column uses every m-th z line).
     """
     _check_symmetry(symmetry)
     x_runs, y_runs, z_runs = _block_axes_runs(
@@ -209,8 +262,14 @@ def graded_block(
     ys = mirrored(ys) if mirror_y else ys
     zs = runs_to_coordinates(z_runs, length)
 
-    mesh = structured_hex_mesh(xs, ys, zs, region=region)
-    sets = _plane_node_sets(xs, ys, zs)
+    levels = None
+    if far_field_coarsening:
+        levels = column_z_levels(xs, ys, fine_size, fine_radius, max_size)
+    if levels is not None and (levels > 1).any():
+        mesh, sets = _z_coarsened_mesh(xs, ys, zs, levels, region)
+    else:
+        mesh = structured_hex_mesh(xs, ys, zs, region=region)
+        sets = _plane_node_sets(xs, ys, zs)
     mesh.node_sets = {"front": sets["zmin"], "back": sets["zmax"]}
     mesh.node_sets["side_xmax"] = sets["xmax"]
     mesh.node_sets["side_ymax"] = sets["ymax"]
@@ -258,6 +317,88 @@ def structured_hex_mesh(
     mesh = HexMesh(nodes=nodes, elements=elements, region_names=[region])
     mesh.grid = (xs, ys, zs)
     return mesh
+
+
+def _z_coarsened_mesh(xs, ys, zs, levels, region) -> tuple[HexMesh, dict[str, np.ndarray]]:
+    """Mesh of the x-y tensor grid whose column (i, j) has cells of levels[i, j] z cells.
+
+    Node (i, j, k) exists where the finest column around the vertical line (i, j) uses z line k;
+    nodes are numbered in (k, j, i) order and elements by (first z line, j, i), as in
+    structured_hex_mesh, which this equals when every level is 1. A node on a line where a
+    coarser column meets, not on that column's z lines, is a slave tied to the line's nodes
+    on the coarsest level around it (nested levels keep every interface face exactly a part of
+    the coarse face: all displacements are linear along the line between masters)."""
+    nx, ny, nz = len(xs), len(ys), len(zs)
+    ncx, ncy, ncz = nx - 1, ny - 1, nz - 1
+    line_min = np.full((nx, ny), Z_LEVELS[-1], dtype=np.int64)
+    line_max = np.ones((nx, ny), dtype=np.int64)
+    for di in (0, 1):
+        for dj in (0, 1):
+            view = (slice(di, di + ncx), slice(dj, dj + ncy))
+            line_min[view] = np.minimum(line_min[view], levels)
+            line_max[view] = np.maximum(line_max[view], levels)
+    k = np.arange(nz)[:, None, None]
+    last = (k == ncz)
+    present = (k % line_min.T[None] == 0) | last                # (nz, ny, nx)
+    node_id = np.full((nz, ny, nx), -1, dtype=np.int64)
+    node_id[present] = np.arange(int(present.sum()))
+    kk, jj, ii = np.nonzero(present)
+    nodes = np.stack([xs[ii], ys[jj], zs[kk]], axis=1)
+
+    blocks = []
+    for m in np.unique(levels):
+        ci, cj = np.nonzero(levels == m)
+        k0 = np.arange(0, ncz, m)
+        k1 = np.minimum(k0 + m, ncz)
+        K0, I = np.meshgrid(k0, ci, indexing="ij")
+        K1, J = np.meshgrid(k1, cj, indexing="ij")
+        K0, K1, I, J = K0.ravel(), K1.ravel(), I.ravel(), J.ravel()
+        bottom = [node_id[K0, J, I], node_id[K0, J, I + 1], node_id[K0, J + 1, I + 1], node_id[K0, J + 1, I]]
+        top = [node_id[K1, J, I], node_id[K1, J, I + 1], node_id[K1, J + 1, I + 1], node_id[K1, J + 1, I]]
+        blocks.append((K0, J, I, np.stack(bottom + top, axis=1)))
+    K0 = np.concatenate([b[0] for b in blocks])
+    J = np.concatenate([b[1] for b in blocks])
+    I = np.concatenate([b[2] for b in blocks])
+    by_column = np.concatenate([b[3] for b in blocks])
+    hidden = _interface_faces(by_column, J, I, levels)
+    elements = by_column[np.lexsort((I, J, K0))]
+
+    # hanging nodes: present, but not on the z lines of the coarsest column around their line
+    M = line_max.T[None]
+    slave = present & ~((k % M == 0) | last)
+    ks, js, is_ = np.nonzero(slave)
+    m_line = line_max[is_, js]
+    k_lo = (ks // m_line) * m_line
+    k_hi = np.minimum(k_lo + m_line, ncz)
+    weights = (zs[ks] - zs[k_lo]) / (zs[k_hi] - zs[k_lo])
+    masters = np.stack([node_id[k_lo, js, is_], node_id[k_hi, js, is_]], axis=1)
+    mesh = HexMesh(nodes=nodes, elements=elements, region_names=[region],
+                   ties=NodeTies(node_id[ks, js, is_], masters, weights, hidden))
+    mesh.grid = (xs, ys, zs)
+    ids = lambda a: a[a >= 0].astype(np.int32)      # noqa: E731
+    sets = {"xmin": ids(node_id[:, :, 0]), "xmax": ids(node_id[:, :, -1]),
+            "ymin": ids(node_id[:, 0, :]), "ymax": ids(node_id[:, -1, :]),
+            "zmin": ids(node_id[0]), "zmax": ids(node_id[-1])}
+    return mesh, sets
+
+
+def _interface_faces(elements, J, I, levels) -> np.ndarray:
+    """Node quads of the element faces on the planes where columns of different levels meet.
+
+    elements[e] is an element of column (I[e], J[e]); its x-side
+    faces are (1, 2, 6, 5) at i + 1 and (0, 3, 7, 4) at i, its y-sides (2, 3, 7, 6) at j + 1
+    and (0, 1, 5, 4) at j."""
+    ncx, ncy = levels.shape
+    level = levels[I, J]
+    faces = []
+    for local, di, dj in (((1, 2, 6, 5), 1, 0), ((0, 3, 7, 4), -1, 0), ((3, 2, 6, 7), 0, 1),
+                          ((0, 1, 5, 4), 0, -1)):
+        ni, nj = I + di, J + dj
+        inside = (ni >= 0) & (ni < ncx) & (nj >= 0) & (nj < ncy)
+        differs = np.zeros(len(I), dtype=bool)
+        differs[inside] = levels[ni[inside], nj[inside]] != level[inside]
+        faces.append(elements[differs][:, list(local)])
+    return np.concatenate(faces).astype(np.int64)
 
 
 def _plane_node_sets(xs, ys, zs) -> dict[str, np.ndarray]:

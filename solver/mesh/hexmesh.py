@@ -60,6 +60,25 @@ class MeshError(ValueError):
     """A mesh that the solver cannot run: the message names the element and the check."""
 
 
+class NodeTies(NamedTuple):
+    """Hanging nodes of a non-conforming mesh, each tied to the edge it lies on.
+
+    Node ``slaves[i]`` lies on the straight edge from ``masters[i, 0]`` to ``masters[i, 1]``
+    at the fraction ``weights[i]`` of its length, and moves as
+    ``x_s = (1 - w) x_m0 + w x_m1`` (solver/kernels/ties.py). ``hidden_faces`` are the faces
+    that only look like boundary faces because their neighbour across is split differently
+    (the two sides of each interface); a surface drawing leaves them out.
+    """
+
+    slaves: np.ndarray        # (ns,) int64
+    masters: np.ndarray       # (ns, 2) int64
+    weights: np.ndarray       # (ns,) float64, in (0, 1)
+    hidden_faces: np.ndarray  # (nh, 4) int64 node ids
+
+    def offset(self, nodes: int) -> "NodeTies":
+        return NodeTies(self.slaves + nodes, self.masters + nodes, self.weights, self.hidden_faces + nodes)
+
+
 class BoundaryFaces(NamedTuple):
     """Faces that belong to exactly one element, wound with outward normals."""
 
@@ -87,6 +106,7 @@ class HexMesh:
     node_sets: dict[str, np.ndarray] = field(default_factory=dict)
     element_sets: dict[str, np.ndarray] = field(default_factory=dict)
     grid: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    ties: NodeTies | None = None       # hanging nodes (solver.mesh.block's coarsened far field)
 
     def __post_init__(self) -> None:
         self.nodes = np.ascontiguousarray(self.nodes, dtype=np.float64).reshape(-1, 3)
@@ -279,6 +299,7 @@ class HexMesh:
         _join_sets(node_sets, _prefixed(other.node_sets, other_prefix, self.n_nodes))
         element_sets = _prefixed(self.element_sets, prefix, 0)
         _join_sets(element_sets, _prefixed(other.element_sets, other_prefix, self.n_elements))
+        ties = [t for t in (self.ties, other.ties.offset(self.n_nodes) if other.ties else None) if t]
         return HexMesh(
             nodes=np.vstack([self.nodes, other.nodes]),
             elements=np.vstack([self.elements, other.elements + self.n_nodes]),
@@ -288,6 +309,7 @@ class HexMesh:
             region_names=names,
             node_sets=node_sets,
             element_sets=element_sets,
+            ties=None if not ties else NodeTies(*(np.concatenate(parts) for parts in zip(*ties))),
         )
 
     def sorted_by_region(self) -> tuple["HexMesh", np.ndarray]:
@@ -321,6 +343,8 @@ class HexMesh:
         used[self.elements.ravel()] = True
         if used.all():
             return self
+        if self.ties is not None:
+            raise MeshError("without_unused_nodes of a mesh with tied nodes is not supported")
         new_index = np.full(self.n_nodes, -1, dtype=np.int32)
         new_index[used] = np.arange(int(used.sum()), dtype=np.int32)
         node_sets = {k: new_index[v[used[v]]] for k, v in self.node_sets.items()}
@@ -364,6 +388,7 @@ class HexMesh:
             node_sets=dict(self.node_sets),
             element_sets=dict(self.element_sets),
             grid=self.grid,
+            ties=self.ties,
         )
         fields.update(changes)
         return HexMesh(**fields)

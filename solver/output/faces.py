@@ -16,18 +16,31 @@ def _faces_of(elements: np.ndarray, element_ids: np.ndarray) -> tuple[np.ndarray
     return faces, owners
 
 
-def outer_faces(elements: np.ndarray, alive: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def outer_faces(elements: np.ndarray, alive: np.ndarray | None = None,
+                hidden: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Faces that belong to exactly one alive element: the skin of the alive part of the mesh.
 
     Returns (faces (nf, 4) in outward order, owner element index (nf,)). An eroded element opens the
-    faces of its alive neighbours, so the wound channel wall is part of this skin.
+    faces of its alive neighbours, so the wound channel wall is part of this skin. `hidden` (nh, 4):
+    faces left out although they have one element, the interior interfaces of a non-conforming mesh
+    (solver.mesh.hexmesh.NodeTies.hidden_faces; their neighbour across is split differently).
     """
     ids = np.arange(len(elements)) if alive is None else np.flatnonzero(np.asarray(alive, bool))
     faces, owners = _faces_of(np.asarray(elements, np.int64), ids)
     if len(faces) == 0:
         return faces.reshape(0, 4), owners
     keep = boundary_face_index(faces)   # element order: neighbouring faces stay together on disk
+    if hidden is not None and len(hidden):
+        keep = keep[~_in_face_set(faces[keep], np.asarray(hidden, np.int64))]
     return faces[keep], owners[keep]
+
+
+def _in_face_set(faces: np.ndarray, face_set: np.ndarray) -> np.ndarray:
+    """Mask of the faces whose four nodes (in any order) are those of a face in face_set."""
+    def keys(q):
+        k = np.sort(q, axis=1)
+        return np.rec.fromarrays([k[:, 0], k[:, 1], k[:, 2], k[:, 3]])
+    return np.isin(keys(faces), keys(face_set))
 
 
 def section_faces(reference_nodes: np.ndarray, elements: np.ndarray, alive: np.ndarray | None = None,

@@ -78,7 +78,8 @@ class BrowserExporter:
     """
 
     def __init__(self, out_dir: str | os.PathLike, nodes: np.ndarray, elements: np.ndarray,
-                 material_id: np.ndarray, symmetry: str | None = None, material_names: Mapping[int, str] | None = None):
+                 material_id: np.ndarray, symmetry: str | None = None, material_names: Mapping[int, str] | None = None,
+                 hidden_faces: np.ndarray | None = None):
         self.out_dir = Path(out_dir)
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.nodes = np.asarray(nodes, np.float64)
@@ -86,6 +87,7 @@ class BrowserExporter:
         self.material_id = np.asarray(material_id, np.int32)
         self.symmetry = symmetry or detect_symmetry(self.nodes)
         self.material_names = {int(k): v for k, v in (material_names or {}).items()}
+        self.hidden_faces = hidden_faces      # interior faces of a non-conforming mesh (outer_faces)
         self.snapshots: list[dict] = []
         self.ranges: dict[str, list[float]] = {}
         self.bounds_mm: list[float] | None = None
@@ -106,7 +108,7 @@ class BrowserExporter:
         for name, (values, unit) in (extra_cell_arrays or {}).items():
             per_element[name] = (np.asarray(values), unit)
         entry = {"index": index, "time_ms": float(time_s) * 1e3, "ranges": {}}
-        for kind, (faces, owners) in (("surface", outer_faces(self.elements, alive)),
+        for kind, (faces, owners) in (("surface", outer_faces(self.elements, alive, self.hidden_faces)),
                                       ("section", section_faces(self.nodes, self.elements, alive))):
             arrays = {name: values[owners] for name, (values, _) in per_element.items()}
             name = f"{kind}_{index:04d}.vtp"

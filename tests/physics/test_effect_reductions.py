@@ -11,6 +11,7 @@ preview preset, 1 numba thread, no result files) and their headlines are compare
   only printed);
 * half vs full model: a 7N6 yawed 3° in the x–z plane, spin off;
 * rigid vs deformable projectile: the steel BB at the calibration speed (quarter model);
+* far-field coarsening on vs off (solver/mesh/block.py): the quarter-model BB and 7N6 shots above;
 * linear vs shock EOS: the planner drops the shock EOS only up to 20 m/s (the linear bulk law is
   within 2 % of the gel's Hugoniot there, solver/effects.py), so a BB at 20 m/s, which stops
   after ~4 mm;
@@ -93,6 +94,12 @@ PAIRS = (
     Pair("linear-eos-bb-20", "linear EOS (BB 20 m/s, stops inside)", BB_20,
          {"shock_eos": False}, {"shock_eos": True},
          ("depth_of_penetration_mm", "max_stressed_zone_diameter_mm"), zone_threshold_mpa=SCENE_DEFAULT_ZONE_MPA),
+    Pair("far-field-7n6", "coarser far-field cells (7N6 918 m/s, 40 mm block, quarter)", N7N6_918,
+         {"far_field_coarsening": True}, {"far_field_coarsening": False},
+         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm")),
+    Pair("far-field-bb", "coarser far-field cells (BB 179.8 m/s, 30 mm block, quarter)", BB_CALIBRATION,
+         {"far_field_coarsening": True}, {"far_field_coarsening": False},
+         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm")),
 )
 BY_NAME = {p.name: p for p in PAIRS}
 
@@ -101,14 +108,17 @@ BY_NAME = {p.name: p for p in PAIRS}
 # springs (solver/reference/materials.py: viscous scale 0.3 -> 0.05, springs 0.1) and the stressed
 # zone measured on the iso-surface of von Mises (solver/analysis/stressed_zone.py, instead of the
 # largest centroid radius): quarter-bb exit +4.0 -> +2.1 % and linear-eos-bb-20 zone +19.6 -> +2.9 %
-# now pass (their marks went), rigid-bb zone +8.9 -> +4.4 %.
+# now pass (their marks went), rigid-bb zone +8.9 -> +4.4 %. Session 10: every scene here runs with
+# the far field coarsened (the planner's default; the far-field pairs compare it with the tensor mesh).
 KNOWN_MISSES: dict[tuple[str, str], str] = {
     ("quarter-7n6", "max_stressed_zone_diameter_mm"):
-        "measured 42.2 mm quarter vs 43.6 mm full (-3.2 %; exit 848.8 vs 839.3 m/s, +1.1 %): the iso-surface "
-        "zone (with the old hourglass control too: 42.2 vs 43.7, -3.4 %); the largest-centroid measure gave "
-        "-2.3 %; the full model's bullet does not stay on the axis after exit",
+        "measured 41.6 mm quarter vs 43.9 mm full (-5.2 %; exit 848.8 vs 839.3 m/s, +1.1 %) with the far field "
+        "coarsened (session 10; 42.2 vs 43.6, -3.2 %, on the tensor mesh): the iso-surface zone (with the old "
+        "hourglass control too: 42.2 vs 43.7, -3.4 %); the largest-centroid measure gave -2.3 %; the full model's "
+        "bullet does not stay on the axis after exit",
     ("rigid-bb", "exit_velocity_m_s"):
-        "measured 79.0 m/s rigid vs 83.3 m/s deformable (-5.2 %; -2.1 % with the viscous-only gel hourglass "
+        "measured 80.1 m/s rigid vs 84.3 m/s deformable (-5.0 %) with the far field coarsened (session 10; "
+        "79.0 vs 83.3, -5.2 %, on the tensor mesh; -2.1 % with the viscous-only gel hourglass "
         "control of session 5): the rigid BB's exit velocity follows the gel's hourglass viscosity (viscous only: "
         "82.3 m/s at scale 0.3, 79.2 at 0.05; with springs 0.1: 81.4 / 80.1 / 79.0 m/s at scale 0.15 / 0.1 / 0.05) "
         "while the deformable BB stays at 82.4-84.0 m/s. Not the time step (session 7): with both runs' step capped "

@@ -89,3 +89,10 @@ def test_forced_decisions_are_kept_and_marked():
     assert effects.rigid_projectile is False and effects.model_extent == "full"
     assert why["rigid_projectile"].forced and "planner: True" in why["rigid_projectile"].reason
     assert why["model_extent"].forced and not why["shock_eos"].forced
+
+
+def test_far_field_coarsening_is_planned_with_its_reason_and_can_be_forced_off():
+    effects, why = _plan(projectile="7n6", impact_velocity_m_s=918)
+    assert effects.far_field_coarsening is True and "longer along the shot line" in why["far_field_coarsening"].reason
+    effects, why = _plan(projectile="7n6", impact_velocity_m_s=918, effects={"far_field_coarsening": False})
+    assert effects.far_field_coarsening is False and why["far_field_coarsening"].forced

@@ -23,7 +23,7 @@ window.woundsim = { ready: false };  // the browser tests read this
 const EFFECT_NAMES = {
   model_extent: "Model extent", rigid_projectile: "Rigid projectile", shock_eos: "Shock response of the gelatin",
   thermal_softening: "Heating of the bullet", strain_rate: "Rate-dependent strength", friction: "Friction bullet–gelatin",
-  spin: "Spin",
+  spin: "Spin", far_field_coarsening: "Coarser cells far from the shot line",
 };
 
 async function start() {

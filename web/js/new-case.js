@@ -29,6 +29,8 @@ const EFFECTS = {
   strain_rate: ["Rate-dependent strength", "Materials are stronger when deformed faster."],
   friction: ["Friction bullet–gelatin", "Coulomb friction on the bullet surface."],
   spin: ["Spin", "Gyroscopic spin from the barrel twist."],
+  far_field_coarsening: ["Coarser cells far from the shot line",
+    "Cells far from the wound channel are longer along the shot line: fewer elements, the same mesh near the bullet."],
 };
 const EXTENT_TEXT = { full: "whole block", half: "half block (mirror symmetry)", quarter: "quarter block (mirror symmetry)" };
 
