@@ -134,8 +134,9 @@ def plan_effects(scene: Scene) -> Effects:
                       f"Coulomb friction μ = {scene.friction_coefficient:g} requested" if scene.friction_coefficient > 0
                       else "frictionless contact (μ = 0)")
     coarsening = decide("far_field_coarsening", True,
-                        f"cells more than {PROTECTED_RADII:g} fine-zone radii from the shot line, where the "
-                        "gel only carries elastic waves, are 2-8x longer along the shot line (as long as "
-                        "they are wide): fewer elements, same mesh where the bullet and the stressed zone are")
+                        f"cells more than {PROTECTED_RADII:g} fine-zone radii from the shot line are made "
+                        "2-8x longer along the shot line (up to their width), their extra nodes tied to the "
+                        "longer neighbours: fewer elements; the fine zone and the stressed zone's edge keep "
+                        "the fine mesh, and a bullet that drifts out there meets cells of their width")
     return Effects(extent, bool(rigid), bool(shock), bool(thermal), bool(rate), bool(friction), bool(spin), decisions,
                    bool(coarsening))

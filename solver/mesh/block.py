@@ -170,9 +170,8 @@ def estimate_block_counts(
 ) -> tuple[int, int, float]:
     """``(n_elements, n_nodes, min_size)`` of :func:`graded_block` without building it.
 
-    With ``far_field_coarsening`` the node count is the tensor grid's (an upper bound: the
-    coarsened columns' dropped nodes are not subtracted); the element count is exact.
-    Cost: a few operations per pair of transverse runs, so even absurd requests stay instant."""
+    With ``far_field_coarsening`` (and at most 4 million columns; beyond that the tensor counts,
+    an upper bound) the counts are exact; the cost grows with the columns, not the elements."""
     _check_symmetry(symmetry)
     runs = _block_axes_runs(
         length, width, height, fine_size, fine_radius, growth, max_size, depth_growth,
@@ -192,8 +191,23 @@ def estimate_block_counts(
         ys = runs_to_coordinates(y_runs, height / 2)
         levels = column_z_levels(mirrored(xs) if mirror_x else xs, mirrored(ys) if mirror_y else ys,
                                  fine_size, fine_radius, max_size)
+        line_min, _ = _line_levels(levels)
         n_elements = int(sum(int(np.count_nonzero(levels == m)) * math.ceil(nz / m) for m in Z_LEVELS))
+        n_nodes = int(sum(int(np.count_nonzero(line_min == m)) * (math.ceil(nz / m) + 1) for m in Z_LEVELS))
     return n_elements, n_nodes, min_size
+
+
+def _line_levels(levels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(finest, coarsest) level of the columns around each vertical node line, (ncx + 1, ncy + 1)."""
+    ncx, ncy = levels.shape
+    line_min = np.full((ncx + 1, ncy + 1), Z_LEVELS[-1], dtype=np.int64)
+    line_max = np.ones((ncx + 1, ncy + 1), dtype=np.int64)
+    for di in (0, 1):
+        for dj in (0, 1):
+            view = (slice(di, di + ncx), slice(dj, dj + ncy))
+            line_min[view] = np.minimum(line_min[view], levels)
+            line_max[view] = np.maximum(line_max[view], levels)
+    return line_min, line_max
 
 
 def column_z_levels(xs: np.ndarray, ys: np.ndarray, z_size: float, fine_radius: float,
@@ -330,13 +344,7 @@ def _z_coarsened_mesh(xs, ys, zs, levels, region) -> tuple[HexMesh, dict[str, np
     the coarse face: all displacements are linear along the line between masters)."""
     nx, ny, nz = len(xs), len(ys), len(zs)
     ncx, ncy, ncz = nx - 1, ny - 1, nz - 1
-    line_min = np.full((nx, ny), Z_LEVELS[-1], dtype=np.int64)
-    line_max = np.ones((nx, ny), dtype=np.int64)
-    for di in (0, 1):
-        for dj in (0, 1):
-            view = (slice(di, di + ncx), slice(dj, dj + ncy))
-            line_min[view] = np.minimum(line_min[view], levels)
-            line_max[view] = np.maximum(line_max[view], levels)
+    line_min, line_max = _line_levels(levels)
     k = np.arange(nz)[:, None, None]
     last = (k == ncz)
     present = (k % line_min.T[None] == 0) | last                # (nz, ny, nx)

@@ -31,7 +31,8 @@ def test_the_coarsened_block_fills_the_same_volume_with_tied_hanging_nodes(symme
     tensor = graded_block(**BLOCK, symmetry=symmetry)
     mesh = graded_block(**BLOCK, symmetry=symmetry, far_field_coarsening=True)
     assert mesh.n_elements < 0.7 * tensor.n_elements
-    assert mesh.n_elements == estimate_block_counts(**BLOCK, symmetry=symmetry, far_field_coarsening=True)[0]
+    assert (mesh.n_elements, mesh.n_nodes) == estimate_block_counts(**BLOCK, symmetry=symmetry,
+                                                                     far_field_coarsening=True)[:2]
     volumes = mesh.element_volumes()
     assert volumes.min() > 0
     assert volumes.sum() == pytest.approx(tensor.element_volumes().sum(), rel=1e-12)
