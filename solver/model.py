@@ -91,7 +91,9 @@ class Model:
     tie_weights: np.ndarray = field(default_factory=lambda: np.zeros(0))
     tie_force: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))   # (nn, 3) scratch when tied
     # the mass the contact sees (nn,): `mass`, except that a tied node keeps the share it passed on
+    # (tie_slave_mass); refresh_contact_mass() after anything changes `mass` during a run
     contact_mass: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    tie_slave_mass: np.ndarray = field(default_factory=lambda: np.zeros(0))
     original_element: np.ndarray | None = None   # mesh index of each stored element
     # numerical controls
     hourglass_coef: float = 0.1    # FB viscous hourglass coefficient (LS-DYNA QM / Radioss h default)
@@ -153,14 +155,23 @@ class Model:
         if (miss > 1e-9 * edge).any():
             bad = int(np.argmax(miss / edge))
             raise ModelError(f"tied node {slaves[bad]} is {miss[bad]:.3e} m off its edge")
-        self.contact_mass = self.mass.copy()
-        np.add.at(self.mass, masters[:, 0], (1 - weights) * self.mass[slaves])
-        np.add.at(self.mass, masters[:, 1], weights * self.mass[slaves])
-        self.contact_mass[masters] = self.mass[masters]
+        self.tie_slave_mass = self.mass[slaves].copy()
+        np.add.at(self.mass, masters[:, 0], (1 - weights) * self.tie_slave_mass)
+        np.add.at(self.mass, masters[:, 1], weights * self.tie_slave_mass)
         self.mass[slaves] = 0.0
         self.constrained[slaves] |= np.uint8(TIED_NODE)
         self.tie_slaves, self.tie_masters, self.tie_weights = slaves, masters, weights
         self.tie_force = np.zeros((self.n_nodes, 3))
+        self.contact_mass = np.empty_like(self.mass)
+        self.refresh_contact_mass()
+
+    def refresh_contact_mass(self) -> None:
+        """contact_mass = mass, with the tied nodes' own shares (a no-op without ties). Call it when
+        `mass` changes during a run (Simulation does, after shedding a projectile's eroded mass):
+        the contact would otherwise push the shed nodes with their old mass."""
+        if len(self.tie_slaves):
+            self.contact_mass[:] = self.mass
+            self.contact_mass[self.tie_slaves] = self.tie_slave_mass
 
     # ---- boundary conditions -------------------------------------------------------------
     def constrain(self, nodes: np.ndarray, dofs: int, velocity: tuple[float, float, float] | None = None):

@@ -161,6 +161,8 @@ class Simulation:
                                               m.mat_params, m.vol0, m.mass, m.v, m.node_slot_ptr, m.node_slots)
             self.shed_kinetic += kinetic
             self.shed_mass += taken
+            if taken > 0.0:
+                m.refresh_contact_mass()
         dt_floor = 0.0 if self.dt_initial is None else self.dt_floor_fraction * self.dt_initial
         wall_on = m.wall_z is not None
         started = wallclock.perf_counter()

@@ -139,3 +139,31 @@ def test_a_free_tied_block_conserves_momentum_and_energy():
     assert abs(sim.audit().balance_error) < 1e-3
     on_edge = (1 - w)[:, None] * model.x[mm[:, 0]] + w[:, None] * model.x[mm[:, 1]]
     np.testing.assert_allclose(model.x[s], on_edge, atol=1e-15)
+
+
+def test_the_contact_mass_follows_a_shedding_projectile_and_keeps_the_tied_shares():
+    """The contact sees `contact_mass`: a tied node's own share, and everywhere else `mass`, also after
+    a deformable projectile's eroded element took its share off the remnant (found on the V-MAX: with a
+    stale copy the contact pushed the remnant's nodes with their pre-shedding mass)."""
+    from solver.mesh.block import box
+    from solver.reference.materials import LEAD
+    gel_mesh = graded_block(**BLOCK, symmetry="quarter", far_field_coarsening=True)
+    lead = box(2, 1, 1, 2e-3, 1e-3, 1e-3, origin=(0.0, 0.0, -5e-3))
+    mesh = gel_mesh.merged(lead)
+    gel = GELATIN_PRESETS["10pct-4C"]
+    material = np.concatenate([np.zeros(gel_mesh.n_elements, np.int32), np.ones(2, np.int32)])
+    model = build_model(mesh.nodes, mesh.elements, material, [gel, LEAD])
+    model.tie_hanging_nodes(mesh.ties.slaves, mesh.ties.masters, mesh.ties.weights)
+    lead_elements = np.flatnonzero(model.material == 1)
+    lead_nodes = np.unique(model.conn[lead_elements])
+    model.v[lead_nodes, 2] = 50.0
+    sim = Simulation(model, max_energy_error=None, shedding_elements=lead_elements)
+    sim.start()
+    model.alive[lead_elements[0]] = 0.0
+    before = model.mass[lead_nodes].copy()
+    sim.advance(sim.time + 3 * sim.dt, chunk_steps=1)
+    assert (model.mass[lead_nodes] < before).any()                     # the share was shed
+    np.testing.assert_array_equal(model.contact_mass[lead_nodes], model.mass[lead_nodes])
+    np.testing.assert_array_equal(model.contact_mass[model.tie_slaves], model.tie_slave_mass)
+    free = np.setdiff1d(np.arange(model.n_nodes), model.tie_slaves)
+    np.testing.assert_array_equal(model.contact_mass[free], model.mass[free])
