@@ -133,6 +133,16 @@ def plan_effects(scene: Scene) -> Effects:
     friction = decide("friction", scene.friction_coefficient > 0.0,
                       f"Coulomb friction μ = {scene.friction_coefficient:g} requested" if scene.friction_coefficient > 0
                       else "frictionless contact (μ = 0)")
+    if scene.yaw_deg > 0.0 and info.kind != "sphere":
+        # measured (session 10): the yawed 7N6 at 918 m/s tumbles and drifts 50-70 mm off the shot line
+        # into the coarsened columns; its standard run exits at 114.2 m/s there against 135.8 m/s on the
+        # tensor mesh (neck 94.8 vs 92.6 mm), far outside the 3 % a reduction may cost
+        coarsening = decide("far_field_coarsening", False,
+                            "a yawed bullet tumbles and can drift far off the shot line, where coarser cells "
+                            "change its drag (7N6 918 m/s, standard: exit 114 vs 136 m/s): the whole block keeps "
+                            "the fine z spacing")
+        return Effects(extent, bool(rigid), bool(shock), bool(thermal), bool(rate), bool(friction), bool(spin),
+                       decisions, bool(coarsening))
     coarsening = decide("far_field_coarsening", True,
                         f"cells more than {PROTECTED_RADII:g} fine-zone radii from the shot line are made "
                         "2-8x longer along the shot line (up to their width), their extra nodes tied to the "

@@ -96,3 +96,8 @@ def test_far_field_coarsening_is_planned_with_its_reason_and_can_be_forced_off()
     assert effects.far_field_coarsening is True and "longer along the shot line" in why["far_field_coarsening"].reason
     effects, why = _plan(projectile="7n6", impact_velocity_m_s=918, effects={"far_field_coarsening": False})
     assert effects.far_field_coarsening is False and why["far_field_coarsening"].forced
+
+
+def test_far_field_coarsening_is_dropped_for_a_yawed_bullet_that_can_tumble_off_the_line():
+    effects, why = _plan(projectile="7n6", impact_velocity_m_s=918, yaw_deg=1.5, spin=False)
+    assert effects.far_field_coarsening is False and "tumbles" in why["far_field_coarsening"].reason
