@@ -141,12 +141,11 @@ def plan_effects(scene: Scene) -> Effects:
                             "a yawed bullet tumbles and can drift far off the shot line, where coarser cells "
                             "change its drag (7N6 918 m/s, standard: exit 114 vs 136 m/s): the whole block keeps "
                             "the fine z spacing")
-        return Effects(extent, bool(rigid), bool(shock), bool(thermal), bool(rate), bool(friction), bool(spin),
-                       decisions, bool(coarsening))
-    coarsening = decide("far_field_coarsening", True,
-                        f"cells more than {PROTECTED_RADII:g} fine-zone radii from the shot line are made "
-                        "2-8x longer along the shot line (up to their width), their extra nodes tied to the "
-                        "longer neighbours: fewer elements; the fine zone and the stressed zone's edge keep "
-                        "the fine mesh, and a bullet that drifts out there meets cells of their width")
+    else:
+        coarsening = decide("far_field_coarsening", True,
+                            f"cells more than {PROTECTED_RADII:g} fine-zone radii from the shot line are made "
+                            "2-8x longer along the shot line (up to their width), their extra nodes tied to the "
+                            "longer neighbours: fewer elements; the fine zone and the stressed zone's edge keep "
+                            "the fine mesh, and a bullet that drifts out there meets cells of their width")
     return Effects(extent, bool(rigid), bool(shock), bool(thermal), bool(rate), bool(friction), bool(spin), decisions,
                    bool(coarsening))
