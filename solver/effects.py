@@ -42,6 +42,7 @@ class Effects:
     spin: bool
     decisions: list[Decision] = field(default_factory=list)
     far_field_coarsening: bool = False   # longer z cells far from the shot line (solver/mesh/block.py)
+    time_subcycling: bool = False        # 2 or 4 fine steps at once away from the bullet (solver/kernels/subcycle.py)
 
     def as_list(self) -> list[dict]:
         return [asdict(d) for d in self.decisions]
@@ -147,5 +148,14 @@ def plan_effects(scene: Scene) -> Effects:
                             "2-8x longer along the shot line (up to their width), their extra nodes tied to the "
                             "longer neighbours: fewer elements; the fine zone and the stressed zone's edge keep "
                             "the fine mesh, and a bullet that drifts out there meets cells of their width")
+    # measured (session 11, preview, tests/physics/test_effect_reductions.py): straight quarter-model shots
+    # and the short yawed half-model shot within 1.2 %, but the full-model BB at 179.8 m/s exits at 77.1
+    # instead of 80.1 m/s (-3.7 %; -1.7 % with every element kept at level 0: the rigid contact's exit
+    # speed follows the step size), beyond the 3 % a reduction may cost: opt-in until that is understood
+    subcycling = decide("time_subcycling", False,
+                        "off unless asked for: updating the cells away from the bullet every 2nd or 4th step "
+                        "(nodal partition, Belytschko et al. 1979) is 1.5-2x faster, but moved a BB's exit "
+                        "velocity by -3.7 % (full model), beyond the 3 % a reduction may cost; force it on "
+                        "for a faster look")
     return Effects(extent, bool(rigid), bool(shock), bool(thermal), bool(rate), bool(friction), bool(spin), decisions,
-                   bool(coarsening))
+                   bool(coarsening), bool(subcycling))

@@ -62,7 +62,8 @@ def run_case(scene: Scene, out_dir: Path | str, progress: Callable[[dict], None]
     # a deformable projectile's eroded elements are fragments: their mass leaves the remnant
     # (solver/erosion.shed_eroded_mass); a rigid one never erodes (its elements carry no stress)
     sim = Simulation(case.model, contact=case.contact, rigid=case.rigid,
-                     shedding_elements=case.projectile_element_ids if case.rigid is None else None)
+                     shedding_elements=case.projectile_element_ids if case.rigid is None else None,
+                     subcycling=case.effects.time_subcycling)
     compile_started = wallclock.perf_counter()
     sim.start()
     compile_s = wallclock.perf_counter() - compile_started
@@ -105,7 +106,9 @@ def run_case(scene: Scene, out_dir: Path | str, progress: Callable[[dict], None]
                "ns_per_element_cycle": loop_s / max(sim.steps, 1) / case.model.n_elements * 1e9,
                "threads": numba.get_num_threads(), "stop_reason": stop_reason,
                "end_time_estimate_ms": t_estimate * 1e3, "end_time_ms": sim.time * 1e3,
-               "end_time_extensions": extensions}
+               "end_time_extensions": extensions,
+               # time subcycling (solver/kernels/subcycle.py): element updates done over steps x elements
+               "element_update_ratio": sim.element_update_ratio}
     provenance = {"version": __version__, "commit": _git_commit(), "threads": numba.get_num_threads(),
                   "numba": numba.__version__, "numpy": np.__version__, **{k: str(v) for k, v in timings.items()}}
     summary = recorder.finish(sim, timings, provenance)

@@ -20,7 +20,7 @@ from solver.reference.projectiles import CATALOGUE, ProjectileInfo, sphere_info
 SCHEMA_VERSION = 1
 MAX_IMPACT_VELOCITY_M_S = 2000.0     # beyond this the gelatin model and EOS are not validated
 EFFECT_NAMES = ("model_extent", "rigid_projectile", "shock_eos", "thermal_softening",
-                "strain_rate", "friction", "spin", "far_field_coarsening")
+                "strain_rate", "friction", "spin", "far_field_coarsening", "time_subcycling")
 FIELD_NAMES = ("displacement", "velocity", "von_mises", "pressure", "plastic_strain")
 
 

@@ -23,6 +23,7 @@ from solver.kernels.cycle import (CONTACT_DT, KINETIC_NOW, MAX_PENETRATION, N_WO
 from solver.erosion import shed_eroded_mass
 from solver.kernels.element_pass import CHUNK, element_pass
 from solver.kernels.node_pass import N_SUMS, NODE_CHUNK
+from solver.kernels.subcycle import SUB_FULL_UPDATES, SUB_UPDATES, ZONE_RADII, new_subcycle_state
 from solver.contact.pairs import N_PAIR_COLUMNS, N_STATE_COLUMNS, new_contact_state
 from solver.contact.step import OVERFLOW_NAMES, SEARCH_BUILDS, STAT_TOO_MANY, new_search_state
 from solver.model import Model
@@ -112,17 +113,22 @@ class Simulation:
 
     dt_floor_fraction: the run stops (WatchdogError naming the element) if the stable time step
     falls below this fraction of its initial value. max_energy_error: stop when the energy
-    balance error exceeds it (None: never)."""
+    balance error exceeds it (None: never). subcycling: elements and nodes away from the projectile
+    take 2 or 4 fine steps at once (solver/kernels/subcycle.py, planner effect time_subcycling)."""
 
     def __init__(self, model: Model, *, dt_floor_fraction: float = 0.01, dt_cap: float = 1e-3,
                  max_energy_error: float | None = 0.25, contact=None, rigid=None,
-                 shedding_elements: np.ndarray | None = None):
+                 shedding_elements: np.ndarray | None = None, subcycling: bool = False):
         self.model = model
         m = model
         self.contact = contact
         self.rigid = rigid
         self._contact_args = _contact_arguments(model, contact)
         self._rigid_args = _rigid_arguments(rigid)
+        zone = ZONE_RADII * contact.projectile_radius if contact is not None else 0.0
+        self.subcycling = bool(subcycling)
+        self._subcycle = new_subcycle_state(m.n_elements, m.n_nodes, self.subcycling, zone)
+        self._subcycle_off = new_subcycle_state(m.n_elements, m.n_nodes, False)
         self.time = 0.0
         self.dt = 0.0
         self.steps = 0
@@ -175,7 +181,7 @@ class Simulation:
             self.chunk_dt, self.chunk_dt_element, self.chunk_died, self.chunk_sums, self.work_totals,
             self.contact is not None, *self._contact_args[:2], self._contact_count, self._contact_stats,
             self.rigid is not None, self._rigid_args,
-            m.integration_point_arrays(), m.tie_arrays())
+            m.integration_point_arrays(), m.tie_arrays(), self._subcycle)
         self.wall_seconds += wallclock.perf_counter() - started
         self.time, self.dt, self.steps = time, dt, self.steps + steps
         self.dt_element = element
@@ -207,7 +213,7 @@ class Simulation:
                      m.plastic_strain, m.energy, m.temperature, m.alive, m.bulk_visc_energy, m.hourglass_energy,
                      m.element_forces, m.hourglass_previous, m.bulk_visc_previous, dt_old, m.hourglass_coef,
                      m.q_quadratic, m.q_linear, self.chunk_dt, self.chunk_dt_element, self.chunk_died,
-                     m.integration_point_arrays())
+                     m.integration_point_arrays(), self._subcycle_off, 0, self.time)
 
     def _nonfinite_origin(self) -> str:
         """Where the non-finite values are: each step a NaN spreads from its node one element
@@ -291,6 +297,13 @@ class Simulation:
         if self.contact is None:
             return 0
         return int(self._contact_args[0][CONTACT_SEARCH_INDEX][SEARCH_BUILDS])
+
+    @property
+    def element_update_ratio(self) -> float:
+        """Element updates done over those a run without subcycling would have done in the same steps
+        (1.0 without subcycling)."""
+        full = float(self._subcycle[0][SUB_FULL_UPDATES])
+        return float(self._subcycle[0][SUB_UPDATES]) / full if self.subcycling and full > 0 else 1.0
 
     @property
     def max_penetration_ratio(self) -> float:

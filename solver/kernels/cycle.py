@@ -15,6 +15,8 @@ from solver.kernels.element_pass import element_pass
 from solver.contact.step import SEARCH_TRAVEL, STAT_TOO_MANY
 from solver.kernels.node_pass import (N_SUMS, SUM_EXTERNAL_WORK, SUM_KINETIC, SUM_NONFINITE, SUM_SPEED2_MAX,
                                       SUM_WALL_WORK, node_pass)
+from solver.kernels.subcycle import (SUB_COARSEST, SUB_DT, SUB_ELAPSED, SUB_FULL_UPDATES, SUB_MAX_LEVEL, SUB_PHASE,
+                                     SUB_UPDATES, assign_levels, level_counts)
 from solver.kernels.ties import tie_gather, tie_scatter
 from solver.rigid.body import rigid_update
 
@@ -39,7 +41,7 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
                hourglass_previous, bulk_visc_previous, hourglass_coef, q_quadratic, q_linear, wall_on, wall_z,
                chunk_dt, chunk_dt_element, chunk_died, chunk_sums, work_totals,
                contact_on, contact, contact_params, contact_count, contact_stats,
-               rigid_on, rigid, integration_points, ties):
+               rigid_on, rigid, integration_points, ties, subcycle):
     """Advance until max_steps cycles are done or time reaches t_end.
 
     work_totals (N_WORK,) accumulates external work, wall work, contact work; holds the kinetic
@@ -49,7 +51,9 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
     dof mask) of a rigid projectile; integration_points: the state of the selective-reduced
     elements (Model.integration_point_arrays, solver/kernels/hex8_selective.py); ties: (slaves,
     masters, weights, tie_force, contact mass) of tied hanging nodes (Model.tie_arrays,
-    solver/kernels/ties.py).
+    solver/kernels/ties.py); subcycle: the state and arrays of time subcycling (solver/kernels/subcycle.py;
+    empty arrays when off). With subcycling a call ends only where all nodes are synchronised (the
+    end of a major cycle), so it may run up to 2^MAX_LEVEL - 1 steps past max_steps or t_end.
     Returns (time, dt_old, steps, status, element, died): status STATUS_*; element is the
     element setting the time step (or at fault); died counts elements eroded in these cycles.
     """
@@ -63,14 +67,22 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
     # the contact sees a tied node with its own lumped mass (ties.py); its contact force goes to
     # the masters through tie_gather
     contact_mass = tie_contact_mass if ties_on else mass
+    (sub_state, elem_level, _, elem_dt_stable, _, node_level, node_dt_old) = subcycle
+    subcycling = elem_level.shape[0] == conn.shape[0] and conn.shape[0] > 0
+    max_level = int(sub_state[SUB_MAX_LEVEL])
+    period = 1 << max_level if subcycling else 1
+    level_elapsed = sub_state[SUB_ELAPSED:SUB_ELAPSED + max_level + 1]
     steps = 0
     died = 0
     dt_element = -1
-    while steps < max_steps and time < t_end:
+    phase = int(sub_state[SUB_PHASE]) if subcycling else 0
+    if max_steps <= 0 or (time >= t_end and phase == 0):
+        return time, dt_old, steps, STATUS_OK, dt_element, died
+    while True:
         element_pass(x, v, conn, material, mat_params, vol0, length0, vol, dev_stress, pressure, plastic_strain,
                      energy, temperature, alive, bulk_visc_energy, hourglass_energy, element_forces,
                      hourglass_previous, bulk_visc_previous, dt_old, hourglass_coef, q_quadratic, q_linear, chunk_dt, chunk_dt_element, chunk_died,
-                     integration_points)
+                     integration_points, subcycle, phase, time)
         dt_min = 1e300
         dt_element = -1
         for c in range(chunk_dt.shape[0]):
@@ -84,6 +96,24 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
             dt_new = min(safety * dt_min, dt_cap)
         if contact_on:
             dt_new = min(dt_new, work_totals[CONTACT_DT])
+        if subcycling:
+            if phase == 0:
+                # every element was updated with its fresh stable step: the levels of this cycle, so
+                # that 2^k dt_new stays 1/LEVEL_MARGIN inside each element's own limit (subcycle.py)
+                assign_levels(sub_state, elem_level, elem_dt_stable, node_level, alive, material, mat_params, conn,
+                              x, node_slot_ptr, node_slots, projectile_nodes, tie_slaves, tie_masters,
+                              dt_new / safety)
+                counts = level_counts(elem_level, alive, max_level)
+                for k in range(counts.shape[0]):
+                    sub_state[SUB_UPDATES] += counts[k] * (period >> k)
+                    sub_state[SUB_FULL_UPDATES] += counts[k] * period
+            else:
+                # never longer than the cycle's earlier substeps: a held element's period is the sum
+                # of the substeps it spans
+                dt_new = min(dt_new, sub_state[SUB_DT])
+            sub_state[SUB_DT] = dt_new
+            for k in range(max_level + 1):
+                level_elapsed[k] += dt_new
         if not (dt_new < 1e300):
             return time, dt_old, steps, STATUS_NONFINITE, dt_element, died
         if dt_new < dt_floor:
@@ -112,7 +142,11 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
             tie_gather(tie_slaves, tie_masters, tie_weights, element_forces_flat, node_slot_ptr, node_slots,
                        external_force, tie_force)
         node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots, external_force,
-                  tie_force, dt_old, dt_new, wall_on, wall_z, chunk_sums)
+                  tie_force, dt_old, dt_new, wall_on, wall_z, chunk_sums, node_level, node_dt_old, phase, level_elapsed)
+        if subcycling:
+            for k in range(max_level + 1):
+                if (phase + 1) & ((1 << k) - 1) == 0:
+                    level_elapsed[k] = 0.0      # its nodes moved: a new period starts
         if ties_on:
             tie_scatter(tie_slaves, tie_masters, tie_weights, x, v)
         rigid_kinetic = 0.0
@@ -136,12 +170,22 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
             # how far any node (other than a rigid body's) can have moved since the contact's
             # candidate list was built (solver/contact/step.py)
             search[SEARCH_TRAVEL] += dt_new * np.sqrt(speed2_max)
-        work_totals[KINETIC_NOW] = kinetic
+        synchronised = phase == period - 1 or (subcycling and sub_state[SUB_COARSEST] == 0)
+        if synchronised:
+            # (with subcycling every node moved in this substep, each with the kinetic energy of its
+            # last update)
+            work_totals[KINETIC_NOW] = kinetic
         time += dt_new
         dt_old = dt_new
         steps += 1
         if nonfinite > 0.0:
             return time, dt_old, steps, STATUS_NONFINITE, dt_element, died
+        done = synchronised and (steps >= max_steps or time >= t_end)
+        if subcycling:
+            phase = (phase + 1) % period
+            sub_state[SUB_PHASE] = phase
+        if done:
+            break
     return time, dt_old, steps, STATUS_OK, dt_element, died
 
 

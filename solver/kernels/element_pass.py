@@ -38,7 +38,7 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
                  energy, temperature, alive, bulk_visc_energy, hourglass_energy, element_forces,
                  hourglass_previous, bulk_visc_previous,
                  dt_old, hourglass_coef, q_quadratic, q_linear, chunk_dt, chunk_dt_element, chunk_died,
-                 integration_points):
+                 integration_points, subcycle, phase, time_now):
     """One element pass at time n (coordinates x_n, velocities v_{n-1/2}, step dt_old = t_n - t_{n-1}).
 
     State updated in place: dev_stress (ne,6: xx yy zz xy yz zx), pressure (EOS, no q), plastic
@@ -53,10 +53,16 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
     integration_points = (slot per element, deviatoric stress, plastic strain, temperature,
     Cockcroft-Latham damage; Model.integration_point_arrays); they have no hourglass modes and take
     no hourglass control.
+    subcycle: the arrays of solver/kernels/subcycle.py (empty when off). With it, only the elements
+    whose level divides the substep `phase` are updated; each uses its own step since its last
+    update (time_now - its time then) and, after more than one fine step, the displacement over that
+    interval as its velocity field; chunk_dt then holds min(dt_e / 2^level) (min dt_e at phase 0,
+    where every element is updated and the cycle's levels are set after this pass).
     """
     n_elements = conn.shape[0]
     n_chunks = chunk_dt.shape[0]
-    half_dt = 0.5 * dt_old
+    (_, elem_level, elem_t_last, elem_dt_stable, x_last, _, _) = subcycle
+    subcycling = elem_level.shape[0] == n_elements and n_elements > 0
     for chunk in prange(n_chunks):
         xe = stack_array_3x8()
         ve = stack_array_3x8()
@@ -76,10 +82,32 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
             if mp[mi, P.ELEMENT_FORMULATION] == P.SELECTIVE_REDUCED:
                 has_selective = True       # done after this loop (selective_reduced_range)
                 continue
+            dte = dt_old
+            level = 0
+            from_displacement = False
+            if subcycling:
+                level = elem_level[e]
+                if phase & ((1 << level) - 1) != 0:
+                    continue               # held: not this element's substep
+                dte = time_now - elem_t_last[e]
+                elem_t_last[e] = time_now
+                from_displacement = dte > 1.5 * dt_old
             for a in range(8):
                 node = conn[e, a]
                 xe[0, a] = x[node, 0]; xe[1, a] = x[node, 1]; xe[2, a] = x[node, 2]
                 ve[0, a] = v[node, 0]; ve[1, a] = v[node, 1]; ve[2, a] = v[node, 2]
+            if subcycling:
+                if from_displacement:
+                    # more than one fine step since the last update: the mean velocity over it
+                    inv_dte = 1.0 / dte
+                    for a in range(8):
+                        ve[0, a] = (xe[0, a] - x_last[e, 3 * a]) * inv_dte
+                        ve[1, a] = (xe[1, a] - x_last[e, 3 * a + 1]) * inv_dte
+                        ve[2, a] = (xe[2, a] - x_last[e, 3 * a + 2]) * inv_dte
+                if level > 0 or phase == 0:     # (its level for the cycle is set after this pass)
+                    for a in range(8):
+                        x_last[e, 3 * a] = xe[0, a]; x_last[e, 3 * a + 1] = xe[1, a]; x_last[e, 3 * a + 2] = xe[2, a]
+            half_dt = 0.5 * dte
             volume = volume_gradients(xe, b)
             if not (volume > 1e-6 * vol0[e]):
                 # inverted (or NaN): the element can carry no stress any more -> erode it now
@@ -126,7 +154,7 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
             Dxx = A00; Dyy = A11; Dzz = A22
             Dxy = 0.5 * (A01 + A10); Dyz = 0.5 * (A12 + A21); Dzx = 0.5 * (A02 + A20)
             # half-step spin angles: a_ij = dt/2 W_ij
-            w01 = 0.25 * dt_old * (A01 - A10); w02 = 0.25 * dt_old * (A02 - A20); w12 = 0.25 * dt_old * (A12 - A21)
+            w01 = 0.25 * dte * (A01 - A10); w02 = 0.25 * dte * (A02 - A20); w12 = 0.25 * dte * (A12 - A21)
 
             # ---- rotate the deviatoric stress: s' = R s R^T, R = I + 2k(A + A^2) (Cayley)
             k2 = 2.0 / (1.0 + w01 * w01 + w02 * w02 + w12 * w12)
@@ -153,7 +181,7 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
             rzx = T00 * R20 + T01 * R21 + T02 * R22
 
             # ---- deviatoric trial stress and radial return
-            G2dt = 2.0 * mp[mi, P.SHEAR] * dt_old
+            G2dt = 2.0 * mp[mi, P.SHEAR] * dte
             third = (Dxx + Dyy + Dzz) * (1.0 / 3.0)
             exx = Dxx - third; eyy = Dyy - third; ezz = Dzz - third
             txx = rxx + G2dt * exx; tyy = ryy + G2dt * eyy; tzz = rzz + G2dt * ezz
@@ -183,7 +211,7 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
             dev_power = ((rxx + txx) * Dxx + (ryy + tyy) * Dyy + (rzz + tzz) * Dzz
                          + 2.0 * ((rxy + txy) * Dxy + (ryz + tyz) * Dyz + (rzx + tzx) * Dzx)) * 0.5
             dvol_over_v0 = (volume - vol[e]) / vol0[e]
-            work_dev = dev_power * dt_old * (0.5 * (volume + vol[e]) / vol0[e])
+            work_dev = dev_power * dte * (0.5 * (volume + vol[e]) / vol0[e])
 
             # ---- EOS tangent, sound speed, bulk viscosity (von Neumann-Richtmyer + linear)
             mu = relative_density - 1.0
@@ -234,6 +262,10 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
                     element_forces[e, a, 0] = 0.0; element_forces[e, a, 1] = 0.0; element_forces[e, a, 2] = 0.0
                 continue
             alive[e] = factor
+            if subcycling:
+                elem_dt_stable[e] = dt_e
+                if phase > 0:
+                    dt_e = dt_e / (1 << level)
             if dt_e < dt_min:
                 dt_min = dt_e
                 dt_element = e
@@ -262,9 +294,9 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
                     # element, then grow by k q dt (hex8.viscous_hourglass)
                     rotate_hourglass_springs(hourglass_previous, e, R00, R01, R02, R10, R11, R12, R20, R21, R22)
                     spring_dt = hourglass_spring_stiffness(b, volume, mp[mi, P.SHEAR],
-                                                           mp[mi, P.HOURGLASS_STIFFNESS]) * dt_old
+                                                           mp[mi, P.HOURGLASS_STIFFNESS]) * dte
                 hourglass_energy[e] += viscous_hourglass(xe, ve, L, coefficient, spring_dt, hg_tensor, hg_node,
-                                                         hourglass_previous, e) * dt_old
+                                                         hourglass_previous, e) * dte
                 T00 -= hg_tensor[0, 0] * inv_volume; T01 -= hg_tensor[0, 1] * inv_volume
                 T02 -= hg_tensor[0, 2] * inv_volume; T10 -= hg_tensor[1, 0] * inv_volume
                 T11 -= hg_tensor[1, 1] * inv_volume; T12 -= hg_tensor[1, 2] * inv_volume

@@ -12,6 +12,9 @@ preview preset, 1 numba thread, no result files) and their headlines are compare
 * half vs full model: a 7N6 yawed 3° in the x–z plane, spin off;
 * rigid vs deformable projectile: the steel BB at the calibration speed (quarter model);
 * far-field coarsening on vs off (solver/mesh/block.py): the quarter-model BB and 7N6 shots above;
+* time subcycling (solver/kernels/subcycle.py) is not a planner reduction (opt-in, see
+  solver/effects.py): forced on against off on the two quarter shots, the yawed half-model 7N6 and
+  the full-model BB, whose miss keeps it opt-in (test_forced_time_subcycling_...);
 * linear vs shock EOS: the planner drops the shock EOS only up to 20 m/s (the linear bulk law is
   within 2 % of the gel's Hugoniot there, solver/effects.py), so a BB at 20 m/s, which stops
   after ~4 mm;
@@ -139,6 +142,19 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "physics (the gel's Us-Up terms are ~1e-4 at this compression and its gamma0 is 0): the stop depth of a "
         "crawling ball is ill-conditioned at this scale (5 mm, 3-4 preview cells)",
 }
+# Not strict: the 20 m/s BB's stop (the first sample below 5 m/s while it crawls) flips between two
+# outcomes with round-off: 5.4 mm after 806 steps or 5.6 mm after 942 (linear EOS; the shock-EOS run:
+# 5.6 mm, 936 steps). Session 11 found the flip depends on more than the code: the session-10 code gives
+# 806 steps when its kernels are loaded from numba's cache and 942 in the process that compiled them
+# (the session-11 code: 942 both ways; the 7N6 preview shows the same compiled-vs-cached difference,
+# 1412 vs 1420 steps to 0.3 ms) -- an open reproducibility bug, not understood. In the 942-step outcome
+# the depth passes and the linear-EOS run is 0.6 % dearer in element updates (942 vs 936 steps).
+FLIPPING: dict[tuple[str, str], str] = {
+    ("linear-eos-bb-20", "depth_of_penetration_mm"): KNOWN_MISSES.pop(("linear-eos-bb-20", "depth_of_penetration_mm")),
+    ("linear-eos-bb-20", "cost"):
+        "the linear-EOS BB crawls 6 steps longer than the shock-EOS one when its stop flips to 5.6 mm (942 vs "
+        "936 steps, element updates 1.006): see FLIPPING",
+}
 # the cost and the effect-kept tests: measured as above
 SHOCK_EOS_KEPT_MISS = ("measured BB 179.8 m/s exit velocity linear EOS 78.8 vs shock EOS 79.0 m/s (-0.3 %; session 5 "
                        "-2.4 %, -5.9 % with the penalty contact): the shock EOS changes the calibration shot's exit "
@@ -171,12 +187,14 @@ def decision(summary: dict, name: str):
     return next(e["value"] for e in summary["effects"] if e["name"] == name)
 
 
-def work(summary: dict) -> int:
-    return summary["timings"]["elements"] * summary["timings"]["steps"]
+def work(summary: dict) -> float:
+    """Element updates: elements x steps, times the share that time subcycling updates."""
+    t = summary["timings"]
+    return t["elements"] * t["steps"] * t.get("element_update_ratio", 1.0)
 
 
 def cost_ratios(reduced: dict, full: dict) -> tuple[float, float]:
-    """(elements x steps, time-loop wall time) of the reduced model over the unreduced one."""
+    """(element updates, time-loop wall time) of the reduced model over the unreduced one."""
     return work(reduced) / work(full), reduced["timings"]["time_loop_s"] / full["timings"]["time_loop_s"]
 
 
@@ -196,7 +214,7 @@ def describe(pair: Pair, headline: str, reduced: dict, full: dict) -> str:
     work_ratio, wall_ratio = cost_ratios(reduced, full)
     diff = f"{100 * relative_difference(a, b):+.1f} %" if a is not None and b is not None else "n/a"
     return (f"{pair.reduction}: {headline} reduced {a} vs unreduced {b} ({diff}); cost reduced/unreduced: "
-            f"elements x steps {work_ratio:.3f} ({reduced['timings']['elements']} x {reduced['timings']['steps']} "
+            f"element updates {work_ratio:.3f} ({reduced['timings']['elements']} x {reduced['timings']['steps']} "
             f"vs {full['timings']['elements']} x {full['timings']['steps']}), time loop {wall_ratio:.2f} "
             f"({reduced['timings']['time_loop_s']:.1f} s vs {full['timings']['time_loop_s']:.1f} s)")
 
@@ -215,6 +233,8 @@ def _cases():
         for headline in pair.headlines:
             reason = KNOWN_MISSES.get((pair.name, headline))
             marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+            if (pair.name, headline) in FLIPPING:
+                marks = [pytest.mark.xfail(strict=False, reason=FLIPPING[(pair.name, headline)])]
             yield pytest.param(pair.name, headline, marks=marks, id=f"{pair.name}-{headline}")
 
 
@@ -237,7 +257,9 @@ def test_reduced_model_gives_the_unreduced_headline_within_3_percent(runner, nam
     assert abs(relative_difference(a, b)) <= REL_TOL, message
 
 
-@pytest.mark.parametrize("name", [p.name for p in PAIRS])
+@pytest.mark.parametrize("name", [
+    pytest.param(p.name, marks=[pytest.mark.xfail(strict=False, reason=FLIPPING[(p.name, "cost")])])
+    if (p.name, "cost") in FLIPPING else p.name for p in PAIRS])
 def test_reduced_model_is_cheaper(runner, name):
     pair = BY_NAME[name]
     reduced, full = runner.pair(pair)
@@ -251,6 +273,45 @@ def test_reduced_model_is_cheaper(runner, name):
     else:
         assert work_ratio < 1.0, message
     assert work_ratio <= pair.max_work_ratio, message
+
+
+# ---------------------------------------------------------------------------- opt-in: time subcycling
+SUBCYCLING_SCENES = {
+    "7n6-quarter": N7N6_918, "bb-quarter": BB_CALIBRATION, "7n6-yaw3-half": N7N6_YAW3,
+    "bb-full": {**BB_CALIBRATION, "effects": {"model_extent": "full"}},
+}
+SUBCYCLING_MISSES = {
+    ("bb-full", "exit_velocity_m_s"):
+        "measured 77.1 m/s subcycled vs 80.1 m/s (-3.7 %, session 11; 77.6 with the level-0 zone at 8 projectile "
+        "radii, 78.7 = -1.7 % with every element kept at level 0 (16 radii): the rigid BB's exit speed follows the "
+        "step size, which subcycling shortens by 1-2 % (1216 vs 1191 steps), the rest is the held forces at the "
+        "level interfaces); why time_subcycling is opt-in",
+}
+
+
+def _subcycling_cases():
+    for name in SUBCYCLING_SCENES:
+        for headline in ("exit_velocity_m_s", "max_stressed_zone_diameter_mm"):
+            reason = SUBCYCLING_MISSES.get((name, headline))
+            marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+            yield pytest.param(name, headline, marks=marks, id=f"{name}-{headline}")
+
+
+@pytest.mark.parametrize("name, headline", list(_subcycling_cases()))
+def test_forced_time_subcycling_keeps_the_headline_within_3_percent_and_updates_fewer_elements(runner, name,
+                                                                                               headline):
+    base = dict(SUBCYCLING_SCENES[name])
+    forced = base.pop("effects", {})
+    plain = runner.run(scene_dict(base, forced))
+    subcycled = runner.run(scene_dict(base, {**forced, "time_subcycling": True}))
+    assert decision(plain, "time_subcycling") is False and decision(subcycled, "time_subcycling") is True
+    a, b = subcycled["headline"][headline], plain["headline"][headline]
+    work_ratio, wall_ratio = cost_ratios(subcycled, plain)
+    message = (f"time subcycling ({name}): {headline} {a} vs {b} ({100 * relative_difference(a, b):+.1f} %); "
+               f"element updates {work_ratio:.3f}, time loop {wall_ratio:.2f}")
+    print(message)
+    assert work_ratio < 0.9, message
+    assert abs(relative_difference(a, b)) <= REL_TOL, message
 
 
 # ---------------------------------------------------------------------------- effects kept

@@ -101,3 +101,11 @@ def test_far_field_coarsening_is_planned_with_its_reason_and_can_be_forced_off()
 def test_far_field_coarsening_is_dropped_for_a_yawed_bullet_that_can_tumble_off_the_line():
     effects, why = _plan(projectile="7n6", impact_velocity_m_s=918, yaw_deg=1.5, spin=False)
     assert effects.far_field_coarsening is False and "tumbles" in why["far_field_coarsening"].reason
+
+
+def test_time_subcycling_is_opt_in_with_its_reason_and_can_be_forced_on():
+    effects, why = _plan(projectile="7n6", impact_velocity_m_s=918)
+    assert effects.time_subcycling is False and "every 2nd or 4th step" in why["time_subcycling"].reason
+    assert "-3.7 %" in why["time_subcycling"].reason
+    effects, why = _plan(projectile="bb-4.5", impact_velocity_m_s=179.8, effects={"time_subcycling": True})
+    assert effects.time_subcycling is True and why["time_subcycling"].forced

@@ -24,6 +24,7 @@ const EFFECT_NAMES = {
   model_extent: "Model extent", rigid_projectile: "Rigid projectile", shock_eos: "Shock response of the gelatin",
   thermal_softening: "Heating of the bullet", strain_rate: "Rate-dependent strength", friction: "Friction bullet–gelatin",
   spin: "Spin", far_field_coarsening: "Coarser cells far from the shot line",
+  time_subcycling: "Longer time steps away from the bullet",
 };
 
 async function start() {

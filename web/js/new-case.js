@@ -31,6 +31,8 @@ const EFFECTS = {
   spin: ["Spin", "Gyroscopic spin from the barrel twist."],
   far_field_coarsening: ["Coarser cells far from the shot line",
     "Cells far from the wound channel are longer along the shot line: fewer elements, the same mesh near the bullet."],
+  time_subcycling: ["Longer time steps away from the bullet",
+    "Cells that are not being crushed are updated every 2nd or 4th step; cells near the bullet every step."],
 };
 const EXTENT_TEXT = { full: "whole block", half: "half block (mirror symmetry)", quarter: "quarter block (mirror symmetry)" };
 

@@ -1,0 +1,149 @@
+"""Time subcycling: elements and nodes far from the bullet take 2 or 4 fine steps at once.
+
+The global explicit step is set by a few crushed gel cells at the bullet's nose and the contact,
+while most of the block could step 3-5x longer (7N6 preview: 79-95 % of the elements could take
+4 fine steps at 0.1-0.3 ms). This is the nodal partition with integer step ratios of Belytschko,
+Yen & Mullen 1979 ("Mixed methods for time integration", CMAME 17/18) as LS-DYNA's
+*CONTROL_SUBCYCLE uses it, with power-of-two levels:
+
+- a major cycle is 2^MAX_LEVEL fine steps (substeps, `phase` 0, 1, ...);
+- element e has level k_e: it is updated when the phase is a multiple of 2^k_e, so k_e = 0 every
+  fine step, k_e = 2 once per major cycle; in between its nodal forces are held;
+- a node takes the smallest level of its live elements (a node is never behind an element that
+  reads it: every element update sees synchronised nodes), 0 near the projectile (the contact
+  moves those nodes every step), the smallest level of its tie group (ties.py: slave and masters
+  move together); it is moved at the last substep of each of its periods, by the time the period
+  took, with the force of the period's start and the central difference of its own step sizes
+  (v += (h_old + h)/2 f/m, x += h v). Moving it at the end rather than the start lets the fine
+  steps shrink inside a major cycle as the crushed cells at the nose ask, while the coarse nodes
+  still land on the cycle's end, where every node is synchronised;
+- an element of level k stores its node coordinates when it is updated; at its next update its
+  velocity field is the displacement over the whole interval divided by the interval (exact
+  increment of the configuration, so the strain increment and the hourglass rates of an element
+  whose nodes moved in finer steps are those of its actual motion, Hughes & Winget 1980 objectivity
+  kept); after a single fine step it reads the nodal velocities, as without subcycling;
+- levels are assigned after the first element pass of each major cycle (every element is updated
+  there, with its fresh stable step dt_e): the cycle's step dt is safety x min(dt_e) or the
+  contact's limit (which often holds it lower: 7N6 preview at 0.2 ms, 0.22 us against 0.9 x
+  0.40 us), and k_e is the largest k <= MAX_LEVEL with safety dt_e >= LEVEL_MARGIN 2^k dt; the
+  later substeps take safety x min(dt_e / 2^k_e) over the elements updated in them, the contact's
+  limit, and never more than the cycle's earlier substeps, so an element's whole period stays
+  within its own Courant limit, and the margin leaves room for its step to shrink before its
+  next update (levels taken from the step of the last update let the compression wave ahead of
+  the bullet pull the fine step down: 14 % more steps on the 7N6 preview).
+Selective-reduced (metal) elements stay at level 0. The run only stops at the end of a major
+cycle (or anywhere in a cycle whose elements are all at level 0), where all nodes are
+synchronised, so outputs and histories see one configuration; each element's energy and each
+node's kinetic energy are those of its last update.
+
+The energy balance is not exact at level interfaces (a held force acts on a node that moves in
+finer steps; Belytschko et al. 1979, Daniel 1997): the audit reports it; the effect pairs
+(tests/physics/test_effect_reductions.py) hold the headline results within 3 %.
+"""
+import numpy as np
+import numba
+from numba import prange
+
+from solver.materials import params as P
+
+MAX_LEVEL = 2            # levels 0, 1, 2: 1, 2 or 4 fine steps per update (3 measured: more steps, 0.62-0.80 of the updates against 0.53-0.74)
+LEVEL_MARGIN = 1.25      # an element takes level k only if its step is this much above 2^k min(dt)
+ZONE_RADII = 4.0         # nodes within this many projectile radii of its bounding box stay at level 0
+
+# slots of the subcycling state vector (float64); SUB_ELAPSED + k: time since the start of the
+# current period of level k
+SUB_ON, SUB_PHASE, SUB_DT, SUB_MAX_LEVEL, SUB_ZONE, SUB_COARSEST, SUB_UPDATES, SUB_FULL_UPDATES = 0, 1, 2, 3, 4, 5, 6, 7
+SUB_ELAPSED = 8
+N_SUB = SUB_ELAPSED + MAX_LEVEL + 1
+
+
+def new_subcycle_state(n_elements: int, n_nodes: int, on: bool, zone_radius: float = 0.0):
+    """The arrays run_cycles takes as `subcycle`: (state, element level, element time of last
+    update, element stable step, element coordinates at last update (ne, 24), node level, node
+    last step). Off: empty arrays (the loop is compiled once for both)."""
+    state = np.zeros(N_SUB)
+    state[SUB_MAX_LEVEL] = MAX_LEVEL
+    state[SUB_ZONE] = zone_radius
+    if not on:
+        return (state, np.zeros(0, np.int8), np.zeros(0), np.zeros(0), np.zeros((0, 24)), np.zeros(0, np.int8),
+                np.zeros(0))
+    state[SUB_ON] = 1.0
+    return (state, np.zeros(n_elements, np.int8), np.zeros(n_elements), np.zeros(n_elements),
+            np.zeros((n_elements, 24)), np.zeros(n_nodes, np.int8), np.zeros(n_nodes))
+
+
+CHUNK = 2048
+
+
+@numba.njit(parallel=True, cache=True)
+def assign_levels(state, elem_level, elem_dt_stable, node_level, alive, material, mp, conn, x,
+                  node_slot_ptr, node_slots, projectile_nodes, tie_slaves, tie_masters, dt_reference):
+    """Levels for the major cycle that starts now (see the module text), right after its first
+    element pass: elem_dt_stable holds every element's fresh stable step, dt_reference is the
+    cycle's step over the safety factor (the element step it corresponds to)."""
+    n_elements = conn.shape[0]
+    n_nodes = x.shape[0]
+    max_level = int(state[SUB_MAX_LEVEL])
+    n_chunks = (n_elements + CHUNK - 1) // CHUNK
+    # the projectile's box, grown by the zone radius: nodes there stay at level 0
+    lo0 = 1e300; lo1 = 1e300; lo2 = 1e300; hi0 = -1e300; hi1 = -1e300; hi2 = -1e300
+    for k in range(projectile_nodes.shape[0]):
+        n = projectile_nodes[k]
+        lo0 = min(lo0, x[n, 0]); lo1 = min(lo1, x[n, 1]); lo2 = min(lo2, x[n, 2])
+        hi0 = max(hi0, x[n, 0]); hi1 = max(hi1, x[n, 1]); hi2 = max(hi2, x[n, 2])
+    zone = state[SUB_ZONE]
+    lo0 -= zone; lo1 -= zone; lo2 -= zone; hi0 += zone; hi1 += zone; hi2 += zone
+    reference = LEVEL_MARGIN * dt_reference
+    for c in prange(n_chunks):
+        for e in range(c * CHUNK, min((c + 1) * CHUNK, n_elements)):
+            level = 0
+            if alive[e] > 0.0 and dt_reference > 0.0 and dt_reference < 1e300 \
+                    and mp[material[e], P.ELEMENT_FORMULATION] != P.SELECTIVE_REDUCED:
+                ratio = elem_dt_stable[e] / reference
+                bound = 2.0
+                while level < max_level and ratio >= bound:
+                    level += 1
+                    bound *= 2.0
+                if level > 0:
+                    for a in range(8):
+                        n = conn[e, a]
+                        if lo0 <= x[n, 0] <= hi0 and lo1 <= x[n, 1] <= hi1 and lo2 <= x[n, 2] <= hi2:
+                            level = 0
+                            break
+            elem_level[e] = level
+    n_node_chunks = (n_nodes + CHUNK - 1) // CHUNK
+    for c in prange(n_node_chunks):
+        for n in range(c * CHUNK, min((c + 1) * CHUNK, n_nodes)):
+            level = max_level
+            for k in range(node_slot_ptr[n], node_slot_ptr[n + 1]):
+                e = node_slots[k] // 8
+                if alive[e] > 0.0 and elem_level[e] < level:
+                    level = elem_level[e]
+            if lo0 <= x[n, 0] <= hi0 and lo1 <= x[n, 1] <= hi1 and lo2 <= x[n, 2] <= hi2:
+                level = 0
+            node_level[n] = level
+    # a tied slave and its two masters move together (ties.py): one level, the smallest
+    for _ in range(8):
+        changed = False
+        for t in range(tie_slaves.shape[0]):
+            s = tie_slaves[t]; m0 = tie_masters[t, 0]; m1 = tie_masters[t, 1]
+            level = min(node_level[s], min(node_level[m0], node_level[m1]))
+            if node_level[s] != level or node_level[m0] != level or node_level[m1] != level:
+                node_level[s] = level; node_level[m0] = level; node_level[m1] = level
+                changed = True
+        if not changed:
+            break
+    coarsest = 0
+    for n in range(n_nodes):
+        coarsest = max(coarsest, int(node_level[n]))
+    state[SUB_COARSEST] = coarsest
+
+
+@numba.njit(cache=True)
+def level_counts(elem_level, alive, max_level):
+    """Live elements per level (for the summary and the tests)."""
+    counts = np.zeros(max_level + 1, np.int64)
+    for e in range(elem_level.shape[0]):
+        if alive[e] > 0.0:
+            counts[elem_level[e]] += 1
+    return counts

@@ -1,0 +1,133 @@
+"""Time subcycling (solver/kernels/subcycle.py): elements whose own stable step is 2-4x the
+global one are updated every 2nd or 4th step, their nodes moved at the end of each period.
+
+- the levels: nodes take the smallest level of their live elements, the projectile's
+  neighbourhood and the metal stay at level 0, a tie group shares one level;
+- every call of the time loop ends with all nodes synchronised: a block in uniform motion is
+  exactly where it should be, however its nodes were stepped;
+- a free tied block with a smooth velocity field conserves momentum to round-off, keeps its
+  energy balance, its slaves on their edges, updates far fewer elements, and moves like the run
+  without subcycling.
+"""
+import numpy as np
+import pytest
+
+from solver.kernels.subcycle import MAX_LEVEL, SUB_DT, assign_levels, level_counts
+from solver.mesh.block import box, graded_block
+from solver.model import build_model
+from solver.reference.materials import GELATIN_PRESETS, LEAD
+from solver.simulation import Simulation
+
+# the far-field test's block: 2 mm cells near the axis, columns 2-8x longer far from it
+BLOCK = dict(length=0.04, width=0.16, height=0.16, fine_size=0.002, fine_radius=0.004, growth=1.5, max_size=0.02)
+# a larger block with a thinner fine zone, so that most elements can take longer steps
+WIDE_BLOCK = dict(length=0.06, width=0.2, height=0.2, fine_size=0.002, fine_radius=0.002, growth=1.6, max_size=0.02)
+
+
+def _model(with_lead=False, block=BLOCK):
+    gel_mesh = graded_block(**block, symmetry="quarter", far_field_coarsening=True)
+    mesh, materials = gel_mesh, [GELATIN_PRESETS["10pct-4C"]]
+    material = np.zeros(gel_mesh.n_elements, np.int32)
+    if with_lead:
+        mesh = gel_mesh.merged(box(2, 1, 1, 2e-3, 1e-3, 1e-3, origin=(0.06, 0.06, -5e-3)))
+        materials = materials + [LEAD]
+        material = np.concatenate([material, np.ones(2, np.int32)])
+    model = build_model(mesh.nodes, mesh.elements, material, materials)
+    model.tie_hanging_nodes(mesh.ties.slaves, mesh.ties.masters, mesh.ties.weights)
+    return model
+
+
+def _smooth_velocity(model):
+    rng = np.random.default_rng(3)
+    k = 2 * np.pi / 0.16
+    x = model.x0
+    model.v[:, 0] = 2.0 * np.sin(k * x[:, 2] * 2) + 0.5
+    model.v[:, 1] = 1.0 * np.cos(k * x[:, 0]) * np.sin(k * x[:, 2])
+    model.v[:, 2] = 3.0 * np.sin(k * x[:, 1]) + rng.uniform(-0.1, 0.1)
+    s, mm, w = model.tie_slaves, model.tie_masters, model.tie_weights
+    model.v[s] = (1 - w)[:, None] * model.v[mm[:, 0]] + w[:, None] * model.v[mm[:, 1]]
+
+
+def _levels(sim):
+    state, elem_level, _, _, _, node_level, _ = sim._subcycle
+    return state, elem_level, node_level
+
+
+def test_levels_follow_the_elements_the_projectile_zone_the_metal_and_the_ties():
+    model = _model(with_lead=True)
+    sim = Simulation(model, max_energy_error=None, subcycling=True)
+    sim.start()
+    sim.advance(2e-6)                                    # every element has a stable step now
+    state, elem_level, node_level = _levels(sim)
+    _, _, _, elem_dt, _, _, _ = sim._subcycle
+    # a "projectile" of four gel nodes near the axis: its zone (state[SUB_ZONE] around their box)
+    near_axis = np.flatnonzero(np.linalg.norm(model.x[:, :2], axis=1) < 1e-3)[:4]
+    state[4] = 0.01
+    assign_levels(state, elem_level, elem_dt, node_level, model.alive, model.material, model.mat_params,
+                  model.conn, model.x, model.node_slot_ptr, model.node_slots, near_axis.astype(np.int64),
+                  model.tie_slaves, model.tie_masters, state[SUB_DT] / model.time_step_safety)
+    counts = level_counts(elem_level, model.alive, MAX_LEVEL)
+    assert counts[0] > 0 and counts[MAX_LEVEL] > 0
+    lo, hi = model.x[near_axis].min(axis=0) - 0.01, model.x[near_axis].max(axis=0) + 0.01
+    inside = ((model.x >= lo) & (model.x <= hi)).all(axis=1)
+    # level k only where the element's own step is at least 1.25 x 2^k x the reference step
+    gel = model.material == 0           # (the lead is selective-reduced: level 0, its own time step)
+    # (the reference step: the cycle's step over the safety factor)
+    base = state[SUB_DT] / model.time_step_safety
+    ratio = np.where(gel, elem_dt, np.inf) / base
+    assert (ratio[elem_level == 2] >= 1.25 * 4 * (1 - 1e-12)).all()
+    assert (ratio[elem_level == 1] >= 1.25 * 2 * (1 - 1e-12)).all()
+    assert (ratio[(elem_level == 0) & gel & ~inside[model.conn].any(axis=1)] < 1.25 * 2).all()
+    # the metal, and everything within 10 mm of the four nodes' box, at level 0
+    assert (elem_level[model.material == 1] == 0).all()
+    assert inside.any() and (node_level[inside] == 0).all()
+    assert (elem_level[inside[model.conn].any(axis=1)] == 0).all()
+    # a node never has a coarser level than any of its elements; a tie group has one level
+    assert (node_level[model.conn] <= elem_level[:, None]).all()
+    s, mm = model.tie_slaves, model.tie_masters
+    assert (node_level[s] == node_level[mm[:, 0]]).all() and (node_level[s] == node_level[mm[:, 1]]).all()
+
+
+def test_every_call_ends_with_the_nodes_synchronised():
+    """A stress-free block in uniform motion: wherever its nodes are stepped 1, 2 or 4 steps at a
+    time, after each call every node is at x0 + v t (the coarse nodes land on the cycle's end)."""
+    model = _model()
+    velocity = np.array([1.0, -2.0, 3.0])
+    model.v[:] = velocity
+    sim = Simulation(model, max_energy_error=None, subcycling=True)
+    sim.start()
+    for _ in range(6):
+        sim.advance(sim.time + 7 * sim.dt, chunk_steps=3)
+        # a node one fine step off would be |v| dt ~ 1e-6 m away; round-off forces give ~1e-13 m
+        np.testing.assert_allclose(model.x, model.x0 + velocity * sim.time, rtol=0, atol=1e-3 * 3.7 * sim.dt)
+    _, elem_level, _ = _levels(sim)
+    assert (level_counts(elem_level, model.alive, MAX_LEVEL) > 0).all()
+    assert sim.element_update_ratio < 1.0
+
+
+def test_a_free_subcycled_block_conserves_momentum_and_moves_like_the_unsubcycled_one():
+    runs = {}
+    for subcycling in (False, True):
+        model = _model(block=WIDE_BLOCK)
+        _smooth_velocity(model)
+        momentum0 = (model.mass[:, None] * model.v).sum(axis=0)
+        sim = Simulation(model, max_energy_error=None, subcycling=subcycling)
+        sim.advance(2e-4)
+        assert np.isfinite(model.x).all() and np.isfinite(model.v).all()
+        momentum = (model.mass[:, None] * model.v).sum(axis=0)
+        scale = np.abs(model.mass[:, None] * model.v).sum()
+        # exact without subcycling; with it a held force's impulse on a fine node and the coarse node's
+        # central-difference impulse differ by the change of the step between cycles (subcycle.py)
+        np.testing.assert_allclose(momentum, momentum0, atol=(1e-4 if subcycling else 1e-12) * scale)
+        assert abs(sim.audit().balance_error) < 1e-3
+        s, mm, w = model.tie_slaves, model.tie_masters, model.tie_weights
+        on_edge = (1 - w)[:, None] * model.x[mm[:, 0]] + w[:, None] * model.x[mm[:, 1]]
+        np.testing.assert_allclose(model.x[s], on_edge, atol=1e-15)
+        runs[subcycling] = (sim, model.x - model.x0, model.dev_stress.copy())
+    (plain, u_plain, s_plain), (sub, u_sub, s_sub) = runs[False], runs[True]
+    assert sub.element_update_ratio < 0.85                # measured 0.775 (643 elements, 180 steps)
+    assert sub.time == pytest.approx(plain.time, rel=0.02)
+    # the same motion: displacements within 1 % of their largest value, stresses within 3 %
+    # (measured on the smaller block: 0.11 % and 1.3 %; momentum 2.8e-5, balance -5e-5)
+    assert np.abs(u_sub - u_plain).max() < 0.01 * np.abs(u_plain).max()
+    assert np.abs(s_sub - s_plain).max() < 0.03 * np.abs(s_plain).max()
