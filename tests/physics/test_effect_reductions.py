@@ -144,10 +144,10 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
 }
 # Not strict: the 20 m/s BB's stop (the first sample below 5 m/s while it crawls) flips between two
 # outcomes with round-off: 5.4 mm after 806 steps or 5.6 mm after 942 (linear EOS; the shock-EOS run:
-# 5.6 mm, 936 steps). Session 11 found the flip depends on more than the code: the session-10 code gives
-# 806 steps when its kernels are loaded from numba's cache and 942 in the process that compiled them
-# (the session-11 code: 942 both ways; the 7N6 preview shows the same compiled-vs-cached difference,
-# 1412 vs 1420 steps to 0.3 ms) -- an open reproducibility bug, not understood. In the 942-step outcome
+# 5.6 mm, 936 steps). Session 11 found the flip depends on more than the code: the session-10 code gave
+# 806 steps in three processes and 942 in another (the first in a fresh checkout, which compiled part of
+# the kernels); the session-11 code 942; the subcycled 7N6 preview to 0.3 ms took 1412 steps in the
+# process that compiled its kernels and 1420 in three later ones -- an open reproducibility bug. In the 942-step outcome
 # the depth passes and the linear-EOS run is 0.6 % dearer in element updates (942 vs 936 steps).
 FLIPPING: dict[tuple[str, str], str] = {
     ("linear-eos-bb-20", "depth_of_penetration_mm"): KNOWN_MISSES.pop(("linear-eos-bb-20", "depth_of_penetration_mm")),
