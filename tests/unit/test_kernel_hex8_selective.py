@@ -92,7 +92,12 @@ def test_linear_velocity_field_gives_the_one_point_element_exactly():
     assert scale > 0
     np.testing.assert_allclose(b.dev_stress, a.dev_stress, atol=1e-10 * scale)
     np.testing.assert_allclose(b.ip_dev_stress, np.repeat(a.dev_stress[:, None, :], 8, axis=1), atol=1e-10 * scale)
-    np.testing.assert_allclose(b.pressure, a.pressure, rtol=1e-12)
+    # the nodes do not move here (element passes only), so the pressure is the round-off of V0/V - 1 times
+    # K (~4e-5 Pa); it differs between the two kernels' operation orders by up to 50 %: compared at the
+    # pressure of a relative volume error of 1e-14 (session 11: the one-point kernel's operation order
+    # changed with the subcycling branches; exactly equal before)
+    bulk = STEEL_ELASTIC.eos.bulk_modulus
+    np.testing.assert_allclose(b.pressure, a.pressure, rtol=1e-12, atol=1e-14 * bulk)
     np.testing.assert_allclose(b.energy, a.energy, rtol=1e-9)
     np.testing.assert_allclose(sb.chunk_dt, sa.chunk_dt, rtol=1e-14)
     force_scale = np.abs(a.element_forces).max()
