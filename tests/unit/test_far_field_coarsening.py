@@ -117,10 +117,10 @@ def test_a_uniform_stress_is_in_equilibrium_on_the_tied_mesh():
     assert np.abs(unreduced[np.intersect1d(np.flatnonzero(interior), masters)]).max() > 0.1 * scale
 
 
-def test_a_free_tied_block_conserves_momentum_and_energy():
-    mesh, model = _tied_model("full")
+def smooth_velocity(model):
+    """A smooth velocity field (a few m/s) on the masters and free nodes, the slaves interpolated
+    (also used by test_subcycling.py)."""
     rng = np.random.default_rng(3)
-    # a smooth velocity field (a few m/s) on the masters and free nodes, the slaves interpolated
     k = 2 * np.pi / 0.16
     x = model.x0
     model.v[:, 0] = 2.0 * np.sin(k * x[:, 2] * 2) + 0.5
@@ -128,6 +128,12 @@ def test_a_free_tied_block_conserves_momentum_and_energy():
     model.v[:, 2] = 3.0 * np.sin(k * x[:, 1]) + rng.uniform(-0.1, 0.1)
     s, mm, w = model.tie_slaves, model.tie_masters, model.tie_weights
     model.v[s] = (1 - w)[:, None] * model.v[mm[:, 0]] + w[:, None] * model.v[mm[:, 1]]
+
+
+def test_a_free_tied_block_conserves_momentum_and_energy():
+    mesh, model = _tied_model("full")
+    smooth_velocity(model)
+    s, mm, w = model.tie_slaves, model.tie_masters, model.tie_weights
     momentum0 = (model.mass[:, None] * model.v).sum(axis=0)
     sim = Simulation(model, max_energy_error=None)
     sim.advance(2e-4)

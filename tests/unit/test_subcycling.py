@@ -12,11 +12,12 @@ global one are updated every 2nd or 4th step, their nodes moved at the end of ea
 import numpy as np
 import pytest
 
-from solver.kernels.subcycle import MAX_LEVEL, SUB_DT, assign_levels, level_counts
+from solver.kernels.subcycle import MAX_LEVEL, SUB_DT, SUB_ZONE, assign_levels, level_counts
 from solver.mesh.block import box, graded_block
 from solver.model import build_model
 from solver.reference.materials import GELATIN_PRESETS, LEAD
 from solver.simulation import Simulation
+from test_far_field_coarsening import smooth_velocity   # (tests/unit is on the path)
 
 # the far-field test's block: 2 mm cells near the axis, columns 2-8x longer far from it
 BLOCK = dict(length=0.04, width=0.16, height=0.16, fine_size=0.002, fine_radius=0.004, growth=1.5, max_size=0.02)
@@ -37,17 +38,6 @@ def _model(with_lead=False, block=BLOCK):
     return model
 
 
-def _smooth_velocity(model):
-    rng = np.random.default_rng(3)
-    k = 2 * np.pi / 0.16
-    x = model.x0
-    model.v[:, 0] = 2.0 * np.sin(k * x[:, 2] * 2) + 0.5
-    model.v[:, 1] = 1.0 * np.cos(k * x[:, 0]) * np.sin(k * x[:, 2])
-    model.v[:, 2] = 3.0 * np.sin(k * x[:, 1]) + rng.uniform(-0.1, 0.1)
-    s, mm, w = model.tie_slaves, model.tie_masters, model.tie_weights
-    model.v[s] = (1 - w)[:, None] * model.v[mm[:, 0]] + w[:, None] * model.v[mm[:, 1]]
-
-
 def _levels(sim):
     state, elem_level, _, _, _, node_level, _ = sim._subcycle
     return state, elem_level, node_level
@@ -60,9 +50,9 @@ def test_levels_follow_the_elements_the_projectile_zone_the_metal_and_the_ties()
     sim.advance(2e-6)                                    # every element has a stable step now
     state, elem_level, node_level = _levels(sim)
     _, _, _, elem_dt, _, _, _ = sim._subcycle
-    # a "projectile" of four gel nodes near the axis: its zone (state[SUB_ZONE] around their box)
+    # a "projectile" of four gel nodes near the axis: its zone (SUB_ZONE = 10 mm around their box)
     near_axis = np.flatnonzero(np.linalg.norm(model.x[:, :2], axis=1) < 1e-3)[:4]
-    state[4] = 0.01
+    state[SUB_ZONE] = 0.01
     assign_levels(state, elem_level, elem_dt, node_level, model.alive, model.material, model.mat_params,
                   model.conn, model.x, model.node_slot_ptr, model.node_slots, near_axis.astype(np.int64),
                   model.tie_slaves, model.tie_masters, state[SUB_DT] / model.time_step_safety)
@@ -109,7 +99,7 @@ def test_a_free_subcycled_block_conserves_momentum_and_moves_like_the_unsubcycle
     runs = {}
     for subcycling in (False, True):
         model = _model(block=WIDE_BLOCK)
-        _smooth_velocity(model)
+        smooth_velocity(model)
         momentum0 = (model.mass[:, None] * model.v).sum(axis=0)
         sim = Simulation(model, max_energy_error=None, subcycling=subcycling)
         sim.advance(2e-4)
