@@ -4,7 +4,7 @@ FROM python:3.11-slim
 ENV PYTHONDONTWRITEBYTECODE=1 \
     PYTHONUNBUFFERED=1 \
     PIP_NO_CACHE_DIR=1 \
-    NUMBA_CACHE_DIR=/var/cache/woundsim/numba \
+    WOUNDSIM_NUMBA_CACHE=/var/cache/woundsim/numba \
     MPLBACKEND=Agg \
     WOUNDSIM_DATA_DIR=/data
 

@@ -56,7 +56,7 @@ def main(argv=None) -> int:
             diff = 100 * cases.relative_difference(a, b) if a is not None and b is not None else None
             rows.append({"reduction": pair.reduction, "headline": headline, "reduced": a, "unreduced": b,
                          "difference_percent": diff, "within_3_percent": diff is not None and abs(diff) <= 100 * cases.REL_TOL,
-                         "known_miss": (pair.name, headline) in cases.KNOWN_MISSES or (pair.name, headline) in cases.FLIPPING,
+                         "known_miss": (pair.name, headline) in cases.KNOWN_MISSES,
                          "work_ratio": work_ratio, "wall_ratio": wall_ratio,
                          "reduced_elements": reduced["timings"]["elements"], "reduced_steps": reduced["timings"]["steps"],
                          "unreduced_elements": full["timings"]["elements"], "unreduced_steps": full["timings"]["steps"]})

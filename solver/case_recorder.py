@@ -414,7 +414,8 @@ def rigid_assumption_check(info, time, velocity, yaw_deg, smoothing_s: float = 5
     if len(t) < 3 or not math.isfinite(yield_stress):
         return {"peak_mean_pressure_MPa": None, "yield_MPa": None, "material": material, "ratio": None,
                 "holds": True}
-    lag = max(1, int(round(smoothing_s / max(np.median(np.diff(t)), 1e-12))))
+    # a run shorter than the smoothing window (a user's end_time_ms of a few samples) is taken whole
+    lag = min(max(1, int(round(smoothing_s / max(np.median(np.diff(t)), 1e-12)))), len(t) - 1)
     dv = np.linalg.norm(velocity[lag:] - velocity[:-lag], axis=1)
     accel = dv / np.maximum(t[lag:] - t[:-lag], 1e-300)
     psi = np.radians(0.5 * (yaw_deg[lag:] + yaw_deg[:-lag]))

@@ -53,6 +53,7 @@ def run_case(scene: Scene, out_dir: Path | str, progress: Callable[[dict], None]
     from solver.case_recorder import CaseRecorder
     from solver.analysis.trajectory import DEFAULT_STOP_SPEED
     from solver.estimate import END_TIME_CAP, END_TIME_EXTENSION, end_time, end_time_cap
+    from solver.kernels.warmup import compiled_in_process, warmup_outcome
     from solver.simulation import Simulation
     t_estimate = end_time(scene)
     t_end = t_estimate
@@ -108,7 +109,9 @@ def run_case(scene: Scene, out_dir: Path | str, progress: Callable[[dict], None]
                "end_time_estimate_ms": t_estimate * 1e3, "end_time_ms": sim.time * 1e3,
                "end_time_extensions": extensions,
                # time subcycling (solver/kernels/subcycle.py): element updates done over steps x elements
-               "element_update_ratio": sim.element_update_ratio}
+               "element_update_ratio": sim.element_update_ratio,
+               # solver/kernels/warmup.py: results are reproducible only from cached kernels
+               "kernels": warmup_outcome(), "kernels_compiled_in_process": compiled_in_process()}
     provenance = {"version": __version__, "commit": _git_commit(), "threads": numba.get_num_threads(),
                   "numba": numba.__version__, "numpy": np.__version__, **{k: str(v) for k, v in timings.items()}}
     summary = recorder.finish(sim, timings, provenance)

@@ -25,6 +25,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+import solver.kernels  # noqa: F401  (numba's cache folder, and the kernel warm-up first: solver/kernels/warmup.py)
+
 # the six faces (as FACE_NODES, repeated here so the kernel has a constant array), outward
 _FACES = np.array([[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]],
                   dtype=np.int64)

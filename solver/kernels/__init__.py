@@ -16,7 +16,7 @@ import numba
 _SOLVER = Path(__file__).resolve().parent.parent
 _KERNEL_SOURCES = sorted([*(_SOLVER / "kernels").glob("*.py"), *(_SOLVER / "materials").glob("*.py"),
                           *(_SOLVER / "contact").glob("*.py"), *(_SOLVER / "rigid").glob("*.py"),
-                          _SOLVER / "erosion.py"])
+                          _SOLVER / "erosion.py", _SOLVER / "analysis" / "penetration.py"])
 
 
 def _source_hash() -> str:
@@ -30,3 +30,9 @@ def _source_hash() -> str:
 
 CACHE_DIR = Path(os.environ.get("WOUNDSIM_NUMBA_CACHE", Path.home() / ".cache" / "woundsim-numba")) / _source_hash()
 numba.config.CACHE_DIR = str(CACHE_DIR)
+
+# compile in a child process if the cache is cold, so that this process runs cached code like
+# every later one (solver/kernels/warmup.py says why)
+from solver.kernels.warmup import ensure_kernels_cached  # noqa: E402
+
+ensure_kernels_cached(CACHE_DIR)

@@ -130,34 +130,23 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "one (whole body, at exit; bullet kinetic energy 1.187 vs 1.318 J), the rigid pairs resolving each "
         "penetration on the gel node alone where the deformable ones share it with the ball's surface nodes",
     ("rigid-bb", "max_stressed_zone_diameter_mm"):
-        "measured 26.0 mm rigid vs 24.9 mm deformable (+4.4 %): see the exit velocity of this pair",
-    # session 9: until then both runs ended at the estimated end time (0.29 ms) with the BB still
-    # moving at ~9 m/s, 4.3 mm deep in both, and this pair passed on two lower bounds; run until the BB
-    # is slower than 5 m/s (solver/run.py) their stop depths differ by 3.6 %
-    ("linear-eos-bb-20", "depth_of_penetration_mm"):
-        "measured 5.4 mm linear EOS vs 5.6 mm shock EOS (-3.6 %; 5.36 vs 5.59 mm unrounded): the two "
-        "trajectories agree within 2.6 % in depth at every 40 us to 0.56 ms (0.44 ms: 5.377 vs 5.425 mm), but "
-        "the ball crawls near the 5 m/s stop speed with its speed ringing by +-0.5 m/s, and the first sample "
-        "below 5 m/s (the stop depth, solver/analysis/trajectory.py) comes at 0.437 vs 0.472 ms. Not the EOS's "
-        "physics (the gel's Us-Up terms are ~1e-4 at this compression and its gamma0 is 0): the stop depth of a "
-        "crawling ball is ill-conditioned at this scale (5 mm, 3-4 preview cells)",
+        "measured 26.0 mm rigid vs 24.8 mm deformable (+4.8 %, session 12; 24.9 and +4.4 % in session 10): see the "
+        "exit velocity of this pair",
 }
-# Not strict: the 20 m/s BB's stop (the first sample below 5 m/s while it crawls) flips between two
-# outcomes with round-off: 5.4 mm after 806 steps or 5.6 mm after 942 (linear EOS; the shock-EOS run:
-# 5.6 mm, 936 steps). Session 11 found the flip depends on more than the code: the session-10 code gave
-# 806 steps in three processes and 942 in another (the first in a fresh checkout, which compiled part of
-# the kernels); the session-11 code 942; the subcycled 7N6 preview to 0.3 ms took 1412 steps in the
-# process that compiled its kernels and 1420 in three later ones -- an open reproducibility bug. In the 942-step outcome
-# the depth passes and the linear-EOS run is 0.6 % dearer in element updates (942 vs 936 steps).
-FLIPPING: dict[tuple[str, str], str] = {
-    ("linear-eos-bb-20", "depth_of_penetration_mm"): KNOWN_MISSES.pop(("linear-eos-bb-20", "depth_of_penetration_mm")),
-    ("linear-eos-bb-20", "cost"):
-        "the linear-EOS BB crawls 6 steps longer than the shock-EOS one when its stop flips to 5.6 mm (942 vs "
-        "936 steps, element updates 1.006): see FLIPPING",
+# The cost test's misses. The 20 m/s BB's stop depth (the first sample below 5 m/s while it crawls,
+# its speed ringing by +-0.5 m/s) once flipped between 5.4 mm (806 or 942 steps) and 5.6 mm: the
+# results depended on whether the process had compiled the kernels or loaded them from numba's cache
+# (round-off, solver/kernels/warmup.py); every run now executes cached code and stops at 5.6 mm, as
+# the shock-EOS run does (depth +0.0 %, a pass).
+COST_MISSES: dict[str, str] = {
+    "linear-eos-bb-20":
+        "measured 942 vs 936 steps (element updates 1.006; time loop 1.2 vs 1.4 s): the linear-EOS ball "
+        "crawls 6 steps longer before it falls below the 5 m/s stop speed; the EOS saves only per-update "
+        "work (wall time, printed, not asserted)",
 }
 # the cost and the effect-kept tests: measured as above
-SHOCK_EOS_KEPT_MISS = ("measured BB 179.8 m/s exit velocity linear EOS 78.8 vs shock EOS 79.0 m/s (-0.3 %; session 5 "
-                       "-2.4 %, -5.9 % with the penalty contact): the shock EOS changes the calibration shot's exit "
+SHOCK_EOS_KEPT_MISS = ("measured BB 179.8 m/s exit velocity linear EOS 82.0 vs shock EOS 80.1 m/s (+2.4 %, session 12; "
+                       "session 10 -0.3 %, session 5 -2.4 %, -5.9 % with the penalty contact): the shock EOS changes the calibration shot's exit "
                        "velocity by less than 3 %, so keeping it there is not shown to matter")
 
 
@@ -233,8 +222,6 @@ def _cases():
         for headline in pair.headlines:
             reason = KNOWN_MISSES.get((pair.name, headline))
             marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
-            if (pair.name, headline) in FLIPPING:
-                marks = [pytest.mark.xfail(strict=False, reason=FLIPPING[(pair.name, headline)])]
             yield pytest.param(pair.name, headline, marks=marks, id=f"{pair.name}-{headline}")
 
 
@@ -258,8 +245,8 @@ def test_reduced_model_gives_the_unreduced_headline_within_3_percent(runner, nam
 
 
 @pytest.mark.parametrize("name", [
-    pytest.param(p.name, marks=[pytest.mark.xfail(strict=False, reason=FLIPPING[(p.name, "cost")])])
-    if (p.name, "cost") in FLIPPING else p.name for p in PAIRS])
+    pytest.param(p.name, marks=[pytest.mark.xfail(strict=True, reason=COST_MISSES[p.name])])
+    if p.name in COST_MISSES else p.name for p in PAIRS])
 def test_reduced_model_is_cheaper(runner, name):
     pair = BY_NAME[name]
     reduced, full = runner.pair(pair)
