@@ -21,9 +21,13 @@ HOURGLASS_BASE = np.array([
     [-1, 1, -1, 1, 1, -1, 1, -1]], dtype=np.float64)
 
 FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}   # no 'nnan'/'ninf': the watchdog needs NaN checks
-# The small helpers below (_fb, _face_cross2, _mode_dots, ...) are plain njit functions that LLVM
-# inlines; numba-level inline="always" at their ~50 call sites gave the same code but took the cold
-# compile of the cycle from 30 s to 48 s.
+# The small helpers below (_fb, _face_cross2, _larger) are plain njit functions that LLVM inlines;
+# numba-level inline="always" at their ~50 call sites gave the same code but took the cold compile of
+# the cycle from 30 s to 48 s. The hourglass rows (_mode_row, _mode_dots, _spread_modes) are
+# inline="always": LLVM kept _mode_row a call (~20 scalars and 5 arrays each, three calls per
+# element); inlined, the full cycle took 0.87-0.96 of the time at 1 thread and 0.55-0.98 at 2
+# (`woundsim bench kernel`, 100k elements, 4 interleaved pairs each, session 12; the warm-up compile
+# stayed at 200 s).
 
 
 @numba.njit(fastmath=FASTMATH, cache=True)
@@ -123,7 +127,7 @@ def characteristic_length(xe, volume):
     return 2.0 * volume / np.sqrt(max_cross2)
 
 
-@numba.njit(fastmath=FASTMATH, cache=True)
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
 def _mode_dots(w, i):
     """(h_m . w[i, :]) for the four hourglass modes, summed by pairs of nodes (17 adds, not 28)."""
     p01 = w[i, 0] + w[i, 1]; p23 = w[i, 2] + w[i, 3]; p45 = w[i, 4] + w[i, 5]; p67 = w[i, 6] + w[i, 7]
@@ -134,7 +138,7 @@ def _mode_dots(w, i):
             (m45 + m67) - (m01 + m23))      # h_4 = - + - + + - + -
 
 
-@numba.njit(fastmath=FASTMATH, cache=True)
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
 def _spread_modes(g, i, q0, q1, q2, q3):
     """g[i, a] = sum_m q_m h_ma (the transpose of _mode_dots)."""
     s = q0 + q1; d = q0 - q1; t = q2 + q3; u = q2 - q3
@@ -142,7 +146,7 @@ def _spread_modes(g, i, q0, q1, q2, q3):
     g[i, 4] = t - s; g[i, 5] = -(d + t); g[i, 6] = s + t; g[i, 7] = d - t
 
 
-@numba.njit(fastmath=FASTMATH, cache=True)
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
 def _mode_row(ve, i, L, coefficient, spring_dt, P, g, X00, X01, X02, X10, X11, X12, X20, X21, X22, X30, X31, X32,
               previous, e):
     """Velocity row i of viscous_hourglass: q_mi, then P[i, :] and g[i, :]. previous[e, 4i+m]
