@@ -80,6 +80,9 @@ def test_submit_follow_results_and_compare(page, service, artifacts):
     page.wait_for_function("() => window.woundsim.ready === true", timeout=60_000)
     labels = page.locator("#headline .metric .label").all_text_contents()
     assert labels[0] in ("Exit velocity", "Depth of penetration"), labels
+    # a rigid bullet whose own check failed is flagged above the numbers (the synthetic 918 m/s case fails it)
+    caution = page.text_content("#rigid-check")
+    assert "did not hold" in caution and "390 MPa" in caution and "steel-1006" in caution, caution
     assert "Widest stressed zone" in labels
     for name in ("depth", "stressed_zone", "velocity_yaw", "energy_deposit"):
         card = page.locator(f'[data-plot="{name}"]')

@@ -165,6 +165,22 @@ function failureNotice(j) {
 
 // ---- results ---------------------------------------------------------------------------------------
 
+// A rigid projectile checks itself after the run (solver/case_recorder.rigid_assumption_check): the
+// peak mean pressure |m dv/dt| / presented area against the yield of the softest material the gel
+// touches. When it reached that yield the rigid result may be wrong, and the page says so first.
+function rigidCheckNotice(check) {
+  if (!check || check.holds !== false) return null;
+  const pct = check.ratio != null ? `${fmt(check.ratio, 3)}×` : "more than";
+  return h("div", { class: "notice caution", role: "alert", id: "rigid-check" },
+    h("h2", {}, "The rigid-projectile assumption did not hold"),
+    h("p", {}, `The bullet was simulated as rigid, but the peak mean pressure on its presented area, `
+      + `${fmt(check.peak_mean_pressure_MPa, 3)} MPa, reached ${pct} the yield of its ${check.material} `
+      + `(${fmt(check.yield_MPa, 3)} MPa): it would have deformed, which can change the depth, the yaw and the exit velocity.`),
+    h("p", { class: "small" }, "Run the case again with the effect \u201cRigid projectile\u201d forced off "
+      + "(effects.rigid_projectile = false) to simulate its deformation."),
+    h("a", { class: "btn", href: `index.html?from=${encodeURIComponent(id)}` }, "Edit the inputs and resubmit"));
+}
+
 async function showResults() {
   let res;
   try {
@@ -195,7 +211,9 @@ async function showResults() {
       h("span", { class: "hint" }, "von Mises stress on the cut through the wound track; same colour scale as the 3D view")),
     h("div", { id: "sections", class: "sections" }, h("p", { class: "muted" }, manifestFile ? "Loading…" : "No sections in this result.")));
 
-  body.replaceChildren(headline, grid, viewerCard, sectionsCard, downloadsCard(files), detailsCard(res, inp));
+  const caution = rigidCheckNotice(res.headline?.rigid_check);
+  body.replaceChildren(...[caution, headline, grid, viewerCard, sectionsCard, downloadsCard(files), detailsCard(res, inp)]
+    .filter(Boolean));
   renderPlots(grid, [{
     label: caseLabel(inp, bullets, id), summary: res, blockLengthMm: inp.block?.length_mm, massG: bullet?.mass_g,
     thresholdMPa: res.stressed_zone?.threshold_MPa ?? inp.stressed_zone_threshold_mpa,
