@@ -12,6 +12,7 @@ import json
 import math
 import os
 import subprocess
+import sys
 import time as wallclock
 from pathlib import Path
 from typing import Callable
@@ -41,6 +42,10 @@ def run_case(scene: Scene, out_dir: Path | str, progress: Callable[[dict], None]
     import numba
     if threads:
         numba.set_num_threads(int(threads))
+    if progress is not None and "solver.kernels" not in sys.modules:
+        # importing the kernels compiles them first after an install or update (solver/kernels/warmup.py)
+        progress({"fraction": 0.0, "message": "loading the solver's compiled kernels (after an install or update "
+                                              "they are compiled first: about 3 min on 2 cores)"})
     from solver.builder import build_case
     from solver.mesh.hexmesh import MeshError
     from solver.model import ModelError

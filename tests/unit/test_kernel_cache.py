@@ -21,19 +21,21 @@ RUN_SCENES = """
 import json, sys, tempfile
 from solver.run import run_case
 from solver.scene import parse_scene
-from solver.kernels.warmup import compiled_in_process, warmup_outcome
 NO = {"vtkhdf": False, "vtp": False, "plots": False}
 scenes = %s
-out = []
+out, messages = [], []
 for scene in scenes:
-    s = run_case(parse_scene({**scene, "outputs": NO}), tempfile.mkdtemp(), threads=1)
+    s = run_case(parse_scene({**scene, "outputs": NO}), tempfile.mkdtemp(), threads=1,
+                 progress=lambda info: messages.append(info.get("message")))
     out.append({"steps": s["timings"]["steps"], "time": s["histories"]["time_ms"],
                 "speed": s["histories"]["speed_m_s"], "depth": s["histories"]["depth_mm"]})
 if %s:
     from solver.verify.cases import CASES
     CASES["rigid-rotation"]()
     CASES["patch-test"]()
-print("RESULT" + json.dumps({"compiled": compiled_in_process(), "outcome": warmup_outcome(), "runs": out}))
+from solver.kernels.warmup import compiled_in_process, warmup_outcome
+print("RESULT" + json.dumps({"compiled": compiled_in_process(), "outcome": warmup_outcome(), "runs": out,
+                            "first_message": messages[0]}))
 """
 
 SHORT_SCENES = [
@@ -67,6 +69,8 @@ def test_runs_and_verification_cases_compile_no_kernel_in_their_own_process():
     assert result["compiled"] == [], (f"kernels compiled in the run's process (a signature the warm-up "
                                       f"scenes in solver/kernels/warmup.py do not reach): {result['compiled']}")
     assert all(r["steps"] > 0 for r in result["runs"])
+    # a job's first progress message says what a cold start is waiting for
+    assert "compiled kernels" in result["first_message"], result["first_message"]
 
 
 @pytest.mark.slow
