@@ -413,7 +413,7 @@ def rigid_assumption_check(info, time, velocity, yaw_deg, smoothing_s: float = 5
     t = np.asarray(time)
     if len(t) < 3 or not math.isfinite(yield_stress):
         return {"peak_mean_pressure_MPa": None, "yield_MPa": None, "material": material, "ratio": None,
-                "holds": True}
+                "holds": True, "peak_time_ms": None}
     # a run shorter than the smoothing window (a user's end_time_ms of a few samples) is taken whole
     lag = min(max(1, int(round(smoothing_s / max(np.median(np.diff(t)), 1e-12)))), len(t) - 1)
     dv = np.linalg.norm(velocity[lag:] - velocity[:-lag], axis=1)
@@ -422,10 +422,14 @@ def rigid_assumption_check(info, time, velocity, yaw_deg, smoothing_s: float = 5
     a = 0.5 * info.diameter
     area = math.pi * a * a * np.abs(np.cos(psi)) + info.diameter * info.length * np.abs(np.sin(psi))
     pressure = info.mass * accel / area
-    peak = float(pressure.max())
+    at = int(np.argmax(pressure))
+    peak = float(pressure[at])
     ratio = peak / yield_stress
+    # when: an entry transient (the 7N6 preview peaks at 9 us, 380 MPa on its nose, where the planner's
+    # steady N rho v^2 says 29 MPa) reads differently from a peak deep in the block
     return {"peak_mean_pressure_MPa": _r(peak / 1e6, 2), "yield_MPa": _r(yield_stress / 1e6, 1),
-            "material": material, "ratio": _r(ratio, 3), "holds": bool(ratio < 1.0)}
+            "material": material, "ratio": _r(ratio, 3), "holds": bool(ratio < 1.0),
+            "peak_time_ms": _r(0.5 * (t[at] + t[at + lag]) * 1e3, 4)}
 
 
 def _r(value, digits):

@@ -260,10 +260,10 @@ def run_case(scene, out_dir: Path, progress, should_cancel, threads: int) -> dic
         # the planner's rigid 7N6 at 918 m/s failed its own check in a real preview run (session 12:
         # 390.19 MPa, ratio 1.115), so the synthetic one does too and the page's caution is exercised
         headline["rigid_check"] = {"peak_mean_pressure_MPa": 390.19, "yield_MPa": 350.0, "material": "steel-1006",
-                                   "ratio": 1.115, "holds": False}
+                                   "ratio": 1.115, "holds": False, "peak_time_ms": 0.0092}
     elif rigid:
         headline["rigid_check"] = {"peak_mean_pressure_MPa": 120.0, "yield_MPa": 1500.0, "material": "steel-bb",
-                                   "ratio": 0.08, "holds": True}
+                                   "ratio": 0.08, "holds": True, "peak_time_ms": 0.01}
     summary = {
         "headline": headline,
         "histories": {

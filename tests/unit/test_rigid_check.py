@@ -25,6 +25,14 @@ def test_constant_deceleration_gives_m_a_over_the_nose_on_disc():
     expected = INFO.mass * deceleration / (math.pi * (0.5 * INFO.diameter) ** 2) / 1e6
     assert math.isclose(check["peak_mean_pressure_MPa"], round(expected, 2), rel_tol=1e-9)
     assert check["holds"] == (check["ratio"] < 1.0)
+    assert 0.0 < check["peak_time_ms"] < 0.04
+
+
+def test_the_peak_is_dated():
+    t, v, yaw = _constant_deceleration(40, 1e-6, 1.0e5)
+    v[20:, 2] += np.arange(20) * 4e-6 * 1.0e6        # a harder deceleration from 20 us on
+    check = rigid_assumption_check(INFO, t, v, yaw)
+    assert 0.020 <= check["peak_time_ms"] <= 0.040, check
 
 
 def test_a_run_shorter_than_the_smoothing_window_is_taken_whole():

@@ -174,8 +174,11 @@ function rigidCheckNotice(check) {
   return h("div", { class: "notice caution", role: "alert", id: "rigid-check" },
     h("h2", {}, "The rigid-projectile assumption did not hold"),
     h("p", {}, `The bullet was simulated as rigid, but the peak mean pressure on its presented area, `
-      + `${fmt(check.peak_mean_pressure_MPa, 3)} MPa, reached ${pct} the yield of its ${check.material} `
-      + `(${fmt(check.yield_MPa, 3)} MPa): it would have deformed, which can change the depth, the yaw and the exit velocity.`),
+      + `${fmt(check.peak_mean_pressure_MPa, 3)} MPa`
+      + (check.peak_time_ms != null ? ` at t = ${fmt(check.peak_time_ms, 2)} ms` : "")
+      + `, reached ${pct} the yield of its ${check.material} `
+      + `(${fmt(check.yield_MPa, 3)} MPa): it may have deformed, which can change the depth, the yaw and the exit velocity `
+      + `(a peak in the first microseconds is the entry's shock, brief and mesh-dependent).`),
     h("p", { class: "small" }, "Run the case again with the effect \u201cRigid projectile\u201d forced off "
       + "(effects.rigid_projectile = false) to simulate its deformation."),
     h("a", { class: "btn", href: `index.html?from=${encodeURIComponent(id)}` }, "Edit the inputs and resubmit"));
