@@ -52,8 +52,8 @@ ZONE_RADII = 4.0         # nodes within this many projectile radii of its boundi
 
 # slots of the subcycling state vector (float64); SUB_ELAPSED + k: time since the start of the
 # current period of level k
-SUB_ON, SUB_PHASE, SUB_DT, SUB_MAX_LEVEL, SUB_ZONE, SUB_COARSEST, SUB_UPDATES, SUB_FULL_UPDATES = 0, 1, 2, 3, 4, 5, 6, 7
-SUB_ELAPSED = 8
+SUB_PHASE, SUB_DT, SUB_MAX_LEVEL, SUB_ZONE, SUB_COARSEST, SUB_UPDATES, SUB_FULL_UPDATES = 0, 1, 2, 3, 4, 5, 6
+SUB_ELAPSED = 7
 N_SUB = SUB_ELAPSED + MAX_LEVEL + 1
 
 
@@ -67,7 +67,6 @@ def new_subcycle_state(n_elements: int, n_nodes: int, on: bool, zone_radius: flo
     if not on:
         return (state, np.zeros(0, np.int8), np.zeros(0), np.zeros(0), np.zeros((0, 24)), np.zeros(0, np.int8),
                 np.zeros(0))
-    state[SUB_ON] = 1.0
     return (state, np.zeros(n_elements, np.int8), np.zeros(n_elements), np.zeros(n_elements),
             np.zeros((n_elements, 24)), np.zeros(n_nodes, np.int8), np.zeros(n_nodes))
 

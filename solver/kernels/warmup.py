@@ -36,7 +36,7 @@ from pathlib import Path
 CHILD_ENV = "WOUNDSIM_KERNEL_WARMUP_CHILD"
 SWITCH_ENV = "WOUNDSIM_KERNEL_WARMUP"
 TIMEOUT_S = 1800.0          # a cold compile takes 2-3 min on the 2-core CI machine
-_state = {"checked": False, "outcome": "not checked"}
+_outcome: str | None = None    # what ensure_kernels_cached did in this process
 
 
 def _marker(cache_dir: Path) -> Path:
@@ -48,20 +48,19 @@ def _marker(cache_dir: Path) -> Path:
 def ensure_kernels_cached(cache_dir: Path) -> str:
     """Make sure the kernels are in numba's cache (compiling them in a child if they are not);
     returns what was done, also kept for `warmup_outcome()`."""
-    if _state["checked"]:
-        return _state["outcome"]
-    _state["checked"] = True
-    if os.environ.get(CHILD_ENV) == "1":
-        _state["outcome"] = "this process is the warm-up child"
-    elif os.environ.get(SWITCH_ENV, "1") == "0":
-        _state["outcome"] = f"warm-up off ({SWITCH_ENV}=0): kernels compile in this process"
-    else:
-        _state["outcome"] = _warm(Path(cache_dir))
-    return _state["outcome"]
+    global _outcome
+    if _outcome is None:
+        if os.environ.get(CHILD_ENV) == "1":
+            _outcome = "this process is the warm-up child"
+        elif os.environ.get(SWITCH_ENV, "1") == "0":
+            _outcome = f"warm-up off ({SWITCH_ENV}=0): kernels compile in this process"
+        else:
+            _outcome = _warm(Path(cache_dir))
+    return _outcome
 
 
 def warmup_outcome() -> str:
-    return _state["outcome"]
+    return _outcome or "not checked"
 
 
 def _warm(cache_dir: Path) -> str:
@@ -78,7 +77,7 @@ def _warm(cache_dir: Path) -> str:
               f"2-3 min on 2 cores) into {cache_dir}", file=sys.stderr, flush=True)
         env = {**os.environ, CHILD_ENV: "1"}
         root = str(Path(__file__).resolve().parents[2])
-        env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "") if env.get("PYTHONPATH") else root
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, (root, os.environ.get("PYTHONPATH"))))
         try:
             done = subprocess.run([sys.executable, "-m", "solver.kernels.warmup", str(marker)], env=env,
                                   capture_output=True, text=True, timeout=TIMEOUT_S)
