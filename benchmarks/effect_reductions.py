@@ -3,6 +3,8 @@ model forced through `scene.effects`, on the small scenes of tests/physics/test_
 
     .venv/bin/python benchmarks/effect_reductions.py [--out DIR] [--json]
 
+Time subcycling is shown on its own scenes (on for quarter and half models, forced on for the
+full-model BB to show why the planner keeps it off there); every other pair runs with it off.
 Every scene runs once with `run_case` (preview preset, 1 numba thread, no result files; about a
 minute on the 2-core project machine). Printed: one row per (reduction, headline) with the
 reduced and the unreduced value, their difference relative to the unreduced one (the issue asks
@@ -57,6 +59,21 @@ def main(argv=None) -> int:
             rows.append({"reduction": pair.reduction, "headline": headline, "reduced": a, "unreduced": b,
                          "difference_percent": diff, "within_3_percent": diff is not None and abs(diff) <= 100 * cases.REL_TOL,
                          "known_miss": (pair.name, headline) in cases.KNOWN_MISSES,
+                         "work_ratio": work_ratio, "wall_ratio": wall_ratio,
+                         "reduced_elements": reduced["timings"]["elements"], "reduced_steps": reduced["timings"]["steps"],
+                         "unreduced_elements": full["timings"]["elements"], "unreduced_steps": full["timings"]["steps"]})
+
+    for name in cases.SUBCYCLING_SCENES:
+        planner, reduced, full = cases.subcycling_runs(runner, name)
+        work_ratio, wall_ratio = cases.cost_ratios(reduced, full)
+        by_planner = "" if cases.decision(planner, "time_subcycling") else ", forced on (planner: off)"
+        for headline in ("exit_velocity_m_s", "max_stressed_zone_diameter_mm"):
+            a, b = reduced["headline"][headline], full["headline"][headline]
+            diff = 100 * cases.relative_difference(a, b) if a is not None and b is not None else None
+            rows.append({"reduction": f"time subcycling ({name}{by_planner})", "headline": headline,
+                         "reduced": a, "unreduced": b, "difference_percent": diff,
+                         "within_3_percent": diff is not None and abs(diff) <= 100 * cases.REL_TOL,
+                         "known_miss": (name, headline) in cases.SUBCYCLING_MISSES,
                          "work_ratio": work_ratio, "wall_ratio": wall_ratio,
                          "reduced_elements": reduced["timings"]["elements"], "reduced_steps": reduced["timings"]["steps"],
                          "unreduced_elements": full["timings"]["elements"], "unreduced_steps": full["timings"]["steps"]})

@@ -39,9 +39,12 @@ CALIBRATION_CASES = (
 
 
 def _scene(preset: str, block: tuple[float, float, float], end_time_ms: float) -> Scene:
+    # plain cycles: the cost of an element update; the estimate scales it for subcycled runs
+    # (solver/estimate.py SUBCYCLED_UPDATE_COST)
     return Scene(title=f"cost calibration {preset} {block[0]:g}x{block[1]:g}x{block[2]:g} mm",
                  projectile="bb-4.5", impact_velocity_m_s=179.8, preset=preset, end_time_ms=end_time_ms,
-                 block={"length_mm": block[0], "width_mm": block[1], "height_mm": block[2]})
+                 block={"length_mm": block[0], "width_mm": block[1], "height_mm": block[2]},
+                 effects={"time_subcycling": False})
 
 
 def fit_step_cost(elements: list[float], seconds_per_step: list[float]) -> tuple[float, float]:

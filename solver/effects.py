@@ -148,14 +148,25 @@ def plan_effects(scene: Scene) -> Effects:
                             "2-8x longer along the shot line (up to their width), their extra nodes tied to the "
                             "longer neighbours: fewer elements; the fine zone and the stressed zone's edge keep "
                             "the fine mesh, and a bullet that drifts out there meets cells of their width")
-    # measured (session 11, preview, tests/physics/test_effect_reductions.py): straight quarter-model shots
-    # and the short yawed half-model shot within 1.2 %, but the full-model BB at 179.8 m/s exits at 77.1
-    # instead of 80.1 m/s (-3.7 %; -1.7 % with every element kept at level 0: the rigid contact's exit
-    # speed follows the step size), beyond the 3 % a reduction may cost: opt-in until that is understood
-    subcycling = decide("time_subcycling", False,
-                        "off unless asked for: updating the cells away from the bullet every 2nd or 4th step "
-                        "(nodal partition, Belytschko et al. 1979) is 1.5-2x faster, but moved a BB's exit "
-                        "velocity by -3.7 % (full model), beyond the 3 % a reduction may cost; force it on "
-                        "for a faster look")
+    # measured (session 11, preview, tests/physics/test_effect_reductions.py, subcycled vs plain): the
+    # quarter-model 7N6 918 m/s +0.6 % exit / -0.5 % zone, the quarter-model BB +1.2 / -1.2 %, the 3 deg
+    # yawed half-model 7N6 -0.1 / +0.8 %, for 0.60-0.79 of the element updates (the same to the digit in
+    # session 13); the one full model measured, the BB at 179.8 m/s, exited at 77.1 instead of 80.1 m/s
+    # (-3.7 %, session 11, beyond the 3 % a reduction may cost; -1.7 % with every element kept at level 0:
+    # its rigid contact follows the step size) and at 78.0 instead of 79.5 m/s (-1.9 %) in session 13 after
+    # a rebuild that changed only round-off. So subcycling is on for the extents where it kept the headlines
+    # in every measurement and off for the full model
+    if extent in ("quarter", "half"):
+        subcycling = decide("time_subcycling", True,
+                            f"{extent} model: cells away from the bullet are updated every 2nd or 4th step "
+                            "(nodal partition, Belytschko et al. 1979): 0.45-0.8 of the element updates; measured "
+                            "on quarter and half models within 1.2 % of the plain run's exit velocity and "
+                            "stressed zone")
+    else:
+        subcycling = decide("time_subcycling", False,
+                            "full model: updating the cells away from the bullet every 2nd or 4th step moved a "
+                            "full-model BB's exit velocity by -3.7 % (and by -1.9 % after a round-off-level change), "
+                            "not shown to stay within the 3 % a reduction may cost (quarter and half models: within "
+                            "1.2 %); force it on for a faster look")
     return Effects(extent, bool(rigid), bool(shock), bool(thermal), bool(rate), bool(friction), bool(spin), decisions,
                    bool(coarsening), bool(subcycling))

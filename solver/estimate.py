@@ -2,7 +2,8 @@
 before anything runs (pure Python: the API calls it without importing numba).
 
 wall time = elements x steps x (ns per element-cycle), plus the contact pass per step and the
-case's set-up and output; the costs are the ones measured on this machine by
+case's set-up and output; with time subcycling the gel's elements count by the share of them updated
+per step (subcycled_update_share) times what a subcycled update costs more (SUBCYCLED_UPDATE_COST); the costs are the ones measured on this machine by
 `woundsim bench calibrate` (solver/calibrate.py: real short cases, stored in a calibration file
 that `cost_model()` reads); the defaults below, measured on the project's 2-core machine of
 2026-12-12, stand in until then.
@@ -22,8 +23,10 @@ import math
 import os
 from pathlib import Path
 
+import numpy as np
+
 from solver.effects import plan_effects
-from solver.mesh.block import estimate_block_counts
+from solver.mesh.block import estimate_block_counts, estimate_cell_heights
 from solver.presets import PRESETS, AccuracyPreset
 from solver.scene import Scene
 
@@ -175,14 +178,66 @@ def predicted_steps(scene: Scene, preset_name: str, rigid: bool, finest: float, 
     """Steps to t_end: the time step follows the projectile's speed along the Poncelet path
     (speeds, one per PONCELET_DT: contact-limited while fast, gel-limited as it slows), and stays
     at its at-rest value once the path ends (stopped, or one length beyond the block)."""
-    n_samples = 2000
+    return int(math.ceil(_step_samples(scene, preset_name, rigid, finest, t_end, speeds)[1].sum()))
+
+
+def _step_samples(scene: Scene, preset_name: str, rigid: bool, finest: float, t_end: float,
+                  speeds: list[float], n_samples: int = 2000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(time step, steps, projectile depth [m]) in each of n_samples equal intervals of [0, t_end]."""
     sample = t_end / n_samples
-    steps = 0.0
+    depth = np.concatenate([[0.0], np.cumsum(np.asarray(speeds[1:]) * PONCELET_DT)])
+    dts, depths = np.empty(n_samples), np.empty(n_samples)
     for k in range(n_samples):
         i = int((k + 0.5) * sample / PONCELET_DT)
         v = speeds[i] if i < len(speeds) else 0.0
-        steps += sample / stable_time_step(scene, preset_name, rigid, finest, v)
-    return int(math.ceil(steps))
+        dts[k] = stable_time_step(scene, preset_name, rigid, finest, v)
+        depths[k] = depth[min(i, len(depth) - 1)]
+    return dts, sample / dts, depths
+
+
+# A subcycled element update costs more than a plain one: the level checks and the phases that update
+# only the few level-0 cells near the bullet (one thread holds most of them), the level assignment every
+# cycle and the snapshots (solver/kernels/subcycle.py). Measured on the 7N6 preview (session 13, same VM):
+# 154.4 ns per element-step subcycled (update share 0.502) against 207.2 plain, 1.49x per update; after
+# the per-level position snapshots 198.2 against 276.4 (share 0.503), 1.43x (both pairs on a noisy VM).
+SUBCYCLED_UPDATE_COST = 1.45
+
+# Time subcycling's level rule (solver/kernels/subcycle.py MAX_LEVEL, LEVEL_MARGIN, ZONE_RADII;
+# repeated here so the API need not import numba; tests/unit/test_estimate.py holds them equal)
+SUBCYCLE_MAX_LEVEL, SUBCYCLE_LEVEL_MARGIN, SUBCYCLE_ZONE_RADII = 2, 1.25, 4.0
+
+
+def subcycled_update_share(scene: Scene, preset_name: str, symmetry: str, far_field_coarsening: bool,
+                           dts: np.ndarray, steps: np.ndarray, depths: np.ndarray) -> float:
+    """Element updates with time subcycling over those without, along the step samples of
+    _step_samples. A gel cell of time-step length h (undeformed: stable step h / c0) takes the
+    largest level k <= SUBCYCLE_MAX_LEVEL with h / c0 >= margin 2^k dt / safety (the rule of
+    solver/kernels/subcycle.py assign_levels, dt / safety standing for the smallest cell step) and
+    is updated every 2^k steps, except the cells within SUBCYCLE_ZONE_RADII projectile radii of the
+    projectile's box (taken on the shot line, nose at the sample's depth), updated every step."""
+    preset = PRESETS[preset_name]
+    info = scene.projectile_info()
+    heights, counts, reach = estimate_cell_heights(**gel_mesh_parameters(scene, preset), symmetry=symmetry,
+                                                   far_field_coarsening=far_field_coarsening)
+    radius = info.diameter / 2
+    zone = SUBCYCLE_ZONE_RADII * radius
+    # cells of one height and zone membership behave alike: sum their counts (a few dozen groups)
+    keys, groups = np.unique(np.stack([np.round(heights, 12), reach <= radius + zone]), axis=1, return_inverse=True)
+    heights, in_zone_columns = keys[0], keys[1] > 0
+    counts = np.bincount(groups.ravel(), weights=counts)
+    length = scene.block.length_mm * 1e-3
+    total = counts.sum()
+    updates = 0.0
+    for dt, n_steps, nose in zip(dts, steps, depths):
+        ratio = preset.time_step_safety * heights / GEL_C0 / (SUBCYCLE_LEVEL_MARGIN * dt)
+        level = np.clip(np.floor(np.log2(np.maximum(ratio, 1e-300))), 0, SUBCYCLE_MAX_LEVEL)
+        share = counts / 2.0 ** level
+        # the zone's z range over the block, as a fraction of its length
+        z_lo, z_hi = max(0.0, nose - info.length - zone), min(length, nose + zone)
+        z_fraction = max(0.0, z_hi - z_lo) / length
+        share = share + in_zone_columns * counts * z_fraction * (1.0 - 1.0 / 2.0 ** level)
+        updates += n_steps * share.sum() / total
+    return float(updates / steps.sum()) if steps.sum() > 0 else 1.0
 
 
 def estimate_scene(scene: Scene, threads: int = 1) -> dict:
@@ -203,16 +258,22 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
         n_radius = preset.projectile_elements_per_radius
         projectile = int(fraction * 12 * n_radius ** 2 * max(1.0, info.length / info.diameter) * 2 * n_radius)
         dt = stable_time_step(scene, name, effects.rigid_projectile, finest)
-        steps = predicted_steps(scene, name, effects.rigid_projectile, finest, t_end, speeds)
+        dts, step_samples, depths = _step_samples(scene, name, effects.rigid_projectile, finest, t_end, speeds)
+        steps = int(math.ceil(step_samples.sum()))
+        update_share = (subcycled_update_share(scene, name, effects.model_extent, effects.far_field_coarsening,
+                                               dts, step_samples, depths) if effects.time_subcycling else 1.0)
         # the most the run may take: went on to the end-time cap, slowly (at the rest time step)
         steps_cap = steps + (int(math.ceil((t_cap - t_end) / stable_time_step(
             scene, name, effects.rigid_projectile, finest, 0.0))) if t_cap > t_end else 0)
         deformable = 0 if effects.rigid_projectile else projectile
         fixed = cost["fixed_s"] + cost["fixed_ns_per_element"] * (elements + projectile) * 1e-9
-        per_step = ((elements + deformable) * ns + per_step_ns) * 1e-9
+        # the projectile's (metal) elements stay at level 0 (solver/kernels/subcycle.py)
+        gel_updates = elements * update_share * (SUBCYCLED_UPDATE_COST if effects.time_subcycling else 1.0)
+        per_step = ((gel_updates + deformable) * ns + per_step_ns) * 1e-9
         presets[name] = {"elements": int(elements + projectile), "gel_elements": int(elements),
                          "nodes": int(nodes), "steps": steps, "time_step_s": dt,
-                         "element_size_mm": finest * 1e3, "predicted_wall_s": fixed + steps * per_step,
+                         "element_size_mm": finest * 1e3, "element_update_share": update_share,
+                         "predicted_wall_s": fixed + steps * per_step,
                          "predicted_wall_s_at_end_time_cap": fixed + steps_cap * per_step}
     return {"presets": presets, "chosen": scene.preset, "end_time_ms": t_end * 1e3, "end_time_cap_ms": t_cap * 1e3,
             "effects": effects.as_list(), "threads": threads,

@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.analysis.geometry import (SYMMETRY_AREA_FACTOR, detect_symmetry, element_centroids,
-                                      hex_volumes, radial_distance)
+from solver.analysis.geometry import SYMMETRY_AREA_FACTOR, detect_symmetry, element_centroids, radial_distance
+from solver.model import element_geometry
 
 SECTOR_START = {"full": -np.pi, "half": 0.0, "quarter": 0.0}
 SECTOR_SPAN = {"full": 2 * np.pi, "half": np.pi, "quarter": np.pi / 2}
@@ -48,7 +48,7 @@ def permanent_channel(reference_nodes: np.ndarray, elements: np.ndarray, alive: 
     z_edges = np.asarray(z_edges, float)
     eroded = np.flatnonzero(np.asarray(is_gelatin, bool) & ~np.asarray(alive, bool))
     centroids = element_centroids(reference_nodes, elements[eroded])
-    volumes = hex_volumes(reference_nodes, elements[eroded]) * SYMMETRY_AREA_FACTOR[symmetry]
+    volumes = element_geometry(reference_nodes, elements[eroded])[0] * SYMMETRY_AREA_FACTOR[symmetry]
     n_bins = len(z_edges) - 1
     k = np.digitize(centroids[:, 2], z_edges) - 1
     inside = (k >= 0) & (k < n_bins)

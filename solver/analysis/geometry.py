@@ -17,20 +17,6 @@ def element_centroids(points: np.ndarray, elements: np.ndarray) -> np.ndarray:
     return points[elements].mean(axis=1)
 
 
-def hex_volumes(points: np.ndarray, elements: np.ndarray) -> np.ndarray:
-    """Hexahedron volumes (VTK_HEXAHEDRON order) from the Jacobian at the element centre, times 8.
-
-    Exact for parallelepipeds (structured, undistorted meshes); a good approximation otherwise.
-    """
-    x = points[elements]                                    # (ne, 8, 3)
-    # d/dxi, d/deta, d/dzeta of the trilinear map at the centre (each = 1/8 sum of signed nodes)
-    sxi = np.array([-1, 1, 1, -1, -1, 1, 1, -1], dtype=float)
-    seta = np.array([-1, -1, 1, 1, -1, -1, 1, 1], dtype=float)
-    szeta = np.array([-1, -1, -1, -1, 1, 1, 1, 1], dtype=float)
-    j = np.stack([np.einsum("n,enk->ek", s, x) / 8.0 for s in (sxi, seta, szeta)], axis=1)
-    return 8.0 * np.abs(np.linalg.det(j))
-
-
 def radial_distance(points: np.ndarray) -> np.ndarray:
     """Distance from the shot line (z axis): sqrt(x^2 + y^2)."""
     return np.hypot(points[..., 0], points[..., 1])

@@ -16,7 +16,7 @@ from solver.contact.step import SEARCH_TRAVEL, STAT_TOO_MANY
 from solver.kernels.node_pass import (N_SUMS, SUM_EXTERNAL_WORK, SUM_KINETIC, SUM_NONFINITE, SUM_SPEED2_MAX,
                                       SUM_WALL_WORK, node_pass)
 from solver.kernels.subcycle import (SUB_COARSEST, SUB_DT, SUB_ELAPSED, SUB_FULL_UPDATES, SUB_MAX_LEVEL, SUB_PHASE,
-                                     SUB_UPDATES, assign_levels, level_counts)
+                                     SUB_UPDATES, assign_levels, level_counts, snapshot_positions)
 from solver.kernels.ties import tie_gather, tie_scatter
 from solver.rigid.body import rigid_update
 
@@ -67,7 +67,7 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
     # the contact sees a tied node with its own lumped mass (ties.py); its contact force goes to
     # the masters through tie_gather
     contact_mass = tie_contact_mass if ties_on else mass
-    (sub_state, elem_level, _, elem_dt_stable, _, node_level, node_dt_old) = subcycle
+    (sub_state, elem_level, _, elem_dt_stable, x_snapshot, node_level, node_dt_old) = subcycle
     subcycling = elem_level.shape[0] == conn.shape[0] and conn.shape[0] > 0
     max_level = int(sub_state[SUB_MAX_LEVEL])
     period = 1 << max_level if subcycling else 1
@@ -83,6 +83,8 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
                      energy, temperature, alive, bulk_visc_energy, hourglass_energy, element_forces,
                      hourglass_previous, bulk_visc_previous, dt_old, hourglass_coef, q_quadratic, q_linear, chunk_dt, chunk_dt_element, chunk_died,
                      integration_points, subcycle, phase, time)
+        if subcycling:
+            snapshot_positions(x_snapshot, x, phase)
         dt_min = 1e300
         dt_element = -1
         for c in range(chunk_dt.shape[0]):

@@ -56,12 +56,13 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
     subcycle: the arrays of solver/kernels/subcycle.py (empty when off). With it, only the elements
     whose level divides the substep `phase` are updated; each uses its own step since its last
     update (time_now - its time then) and, after more than one fine step, the displacement over that
-    interval as its velocity field; chunk_dt then holds min(dt_e / 2^level) (min dt_e at phase 0,
-    where every element is updated and the cycle's levels are set after this pass).
+    interval (from its level's position snapshot) as its velocity field; chunk_dt then holds
+    min(dt_e / 2^level) (min dt_e at phase 0, where every element is updated and the cycle's levels are
+    set after this pass).
     """
     n_elements = conn.shape[0]
     n_chunks = chunk_dt.shape[0]
-    (_, elem_level, elem_t_last, elem_dt_stable, x_last, _, _) = subcycle
+    (_, elem_level, elem_t_last, elem_dt_stable, x_snapshot, _, _) = subcycle
     subcycling = elem_level.shape[0] == n_elements and n_elements > 0
     for chunk in prange(n_chunks):
         xe = stack_array_3x8()
@@ -90,23 +91,22 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
                 if phase & ((1 << level) - 1) != 0:
                     continue               # held: not this element's substep
                 dte = time_now - elem_t_last[e]
-                elem_t_last[e] = time_now
                 from_displacement = dte > 1.5 * dt_old
             for a in range(8):
                 node = conn[e, a]
                 xe[0, a] = x[node, 0]; xe[1, a] = x[node, 1]; xe[2, a] = x[node, 2]
                 ve[0, a] = v[node, 0]; ve[1, a] = v[node, 1]; ve[2, a] = v[node, 2]
-            if subcycling:
-                if from_displacement:
-                    # more than one fine step since the last update: the mean velocity over it
-                    inv_dte = 1.0 / dte
-                    for a in range(8):
-                        ve[0, a] = (xe[0, a] - x_last[e, 3 * a]) * inv_dte
-                        ve[1, a] = (xe[1, a] - x_last[e, 3 * a + 1]) * inv_dte
-                        ve[2, a] = (xe[2, a] - x_last[e, 3 * a + 2]) * inv_dte
-                if level > 0 or phase == 0:     # (its level for the cycle is set after this pass)
-                    for a in range(8):
-                        x_last[e, 3 * a] = xe[0, a]; x_last[e, 3 * a + 1] = xe[1, a]; x_last[e, 3 * a + 2] = xe[2, a]
+            if from_displacement and level > 0:
+                # more than one fine step since the last update: the mean velocity over it, from the
+                # node positions at that update (every element of a level is updated at the same
+                # substeps, so one snapshot per level holds them: subcycle.snapshot_positions)
+                inv_dte = 1.0 / dte
+                snapshot = x_snapshot[level - 1]
+                for a in range(8):
+                    node = conn[e, a]
+                    ve[0, a] = (xe[0, a] - snapshot[node, 0]) * inv_dte
+                    ve[1, a] = (xe[1, a] - snapshot[node, 1]) * inv_dte
+                    ve[2, a] = (xe[2, a] - snapshot[node, 2]) * inv_dte
             half_dt = 0.5 * dte
             volume = volume_gradients(xe, b)
             if not (volume > 1e-6 * vol0[e]):
@@ -264,6 +264,9 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
             alive[e] = factor
             if subcycling:
                 elem_dt_stable[e] = dt_e
+                # stored here, not where dte is read: the early store cost the subcycled pass more
+                # than the work it orders (subcycle.py, session 13)
+                elem_t_last[e] = time_now
                 if phase > 0:
                     dt_e = dt_e / (1 << level)
             if dt_e < dt_min:

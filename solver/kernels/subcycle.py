@@ -17,11 +17,18 @@ Yen & Mullen 1979 ("Mixed methods for time integration", CMAME 17/18) as LS-DYNA
   (v += (h_old + h)/2 f/m, x += h v). Moving it at the end rather than the start lets the fine
   steps shrink inside a major cycle as the crushed cells at the nose ask, while the coarse nodes
   still land on the cycle's end, where every node is synchronised;
-- an element of level k stores its node coordinates when it is updated; at its next update its
-  velocity field is the displacement over the whole interval divided by the interval (exact
-  increment of the configuration, so the strain increment and the hourglass rates of an element
-  whose nodes moved in finer steps are those of its actual motion, Hughes & Winget 1980 objectivity
-  kept); after a single fine step it reads the nodal velocities, as without subcycling;
+- at its next update an element of level k takes as its velocity field the displacement of its
+  nodes since its last update divided by the interval (exact increment of the configuration, so the
+  strain increment and the hourglass rates of an element whose nodes moved in finer steps are those
+  of its actual motion, Hughes & Winget 1980 objectivity kept); after a single fine step it reads
+  the nodal velocities, as without subcycling. The positions at its last update come from one
+  snapshot of the node positions per level k >= 1, taken after the element pass of every substep
+  that updates level k (snapshot_positions): all elements of a level are updated at the same
+  substeps, and the levels change only after a cycle's first pass, which updates every element and
+  refreshes every snapshot. (A copy of its 8 nodes per element, 192 bytes written at each update,
+  made a subcycled update 1.38x as dear as a plain one: 25.6 against 18.5 ms for a pass over the
+  7N6 preview's 93 666 elements, timed interleaved in one process; with the snapshots, and the
+  element's time of update stored at the end of its update, 1.15x: 20.0 against 17.5 ms, session 13);
 - levels are assigned after the first element pass of each major cycle (every element is updated
   there, with its fresh stable step dt_e): the cycle's step dt is safety x min(dt_e) or the
   contact's limit (which often holds it lower: 7N6 preview at 0.2 ms, 0.22 us against 0.9 x
@@ -59,16 +66,30 @@ N_SUB = SUB_ELAPSED + MAX_LEVEL + 1
 
 def new_subcycle_state(n_elements: int, n_nodes: int, on: bool, zone_radius: float = 0.0):
     """The arrays run_cycles takes as `subcycle`: (state, element level, element time of last
-    update, element stable step, element coordinates at last update (ne, 24), node level, node
-    last step). Off: empty arrays (the loop is compiled once for both)."""
+    update, element stable step, node positions at the last update of each level 1..MAX_LEVEL
+    (MAX_LEVEL, nn, 3), node level, node last step). Off: empty arrays (the loop is compiled once
+    for both)."""
     state = np.zeros(N_SUB)
     state[SUB_MAX_LEVEL] = MAX_LEVEL
     state[SUB_ZONE] = zone_radius
     if not on:
-        return (state, np.zeros(0, np.int8), np.zeros(0), np.zeros(0), np.zeros((0, 24)), np.zeros(0, np.int8),
+        return (state, np.zeros(0, np.int8), np.zeros(0), np.zeros(0), np.zeros((0, 0, 3)), np.zeros(0, np.int8),
                 np.zeros(0))
     return (state, np.zeros(n_elements, np.int8), np.zeros(n_elements), np.zeros(n_elements),
-            np.zeros((n_elements, 24)), np.zeros(n_nodes, np.int8), np.zeros(n_nodes))
+            np.zeros((MAX_LEVEL, n_nodes, 3)), np.zeros(n_nodes, np.int8), np.zeros(n_nodes))
+
+
+@numba.njit(parallel=True, cache=True)
+def snapshot_positions(x_snapshot, x, phase):
+    """After the element pass of substep `phase`: the positions its updated levels k >= 1 (those
+    with 2^k dividing the phase) start their next interval from."""
+    n_nodes = x.shape[0]
+    for k in range(1, x_snapshot.shape[0] + 1):
+        if phase & ((1 << k) - 1) != 0:
+            continue
+        snapshot = x_snapshot[k - 1]
+        for n in prange(n_nodes):
+            snapshot[n, 0] = x[n, 0]; snapshot[n, 1] = x[n, 1]; snapshot[n, 2] = x[n, 2]
 
 
 CHUNK = 2048

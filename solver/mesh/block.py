@@ -155,6 +155,27 @@ def _mirror_flags(symmetry: str) -> tuple[bool, bool]:
     return symmetry == "full" or symmetry == "half", symmetry == "full"
 
 
+def _interval_distance(coords: np.ndarray) -> np.ndarray:
+    """Distance of each cell interval [coords[i], coords[i + 1]] from 0 (0 for the one holding it)."""
+    lo, hi = coords[:-1], coords[1:]
+    return np.where((lo <= 0.0) & (hi >= 0.0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
+
+
+def _model_axes(length, width, height, fine_size, fine_radius, growth, max_size, depth_growth,
+                   depth_fine_length, symmetry):
+    """(x runs, y runs, z runs, x and y cell edges of the model, mirrored where it spans both sides)
+    of :func:`graded_block`."""
+    _check_symmetry(symmetry)
+    x_runs, y_runs, z_runs = _block_axes_runs(
+        length, width, height, fine_size, fine_radius, growth, max_size, depth_growth,
+        depth_fine_length,
+    )
+    mirror_x, mirror_y = _mirror_flags(symmetry)
+    xs = runs_to_coordinates(x_runs, width / 2)
+    ys = runs_to_coordinates(y_runs, height / 2)
+    return x_runs, y_runs, z_runs, (mirrored(xs) if mirror_x else xs), (mirrored(ys) if mirror_y else ys)
+
+
 def estimate_block_counts(
     length: float,
     width: float,
@@ -178,23 +199,47 @@ def estimate_block_counts(
         depth_fine_length,
     )
     mirror_x, mirror_y = _mirror_flags(symmetry)
-    cells = [sum(n for _, n in r) for r in runs]
+    cells = [sum(n for _, n in r) for r in runs]      # counted from the runs: cheap for absurd requests
     cells[0] *= 2 if mirror_x else 1
     cells[1] *= 2 if mirror_y else 1
     n_elements = cells[0] * cells[1] * cells[2]
     n_nodes = (cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1)
     min_size = min(s for r in runs for s, _ in r)
     if far_field_coarsening and cells[0] * cells[1] <= 4_000_000:
-        x_runs, y_runs, _ = runs
         nz = cells[2]
-        xs = runs_to_coordinates(x_runs, width / 2)
-        ys = runs_to_coordinates(y_runs, height / 2)
-        levels = column_z_levels(mirrored(xs) if mirror_x else xs, mirrored(ys) if mirror_y else ys,
-                                 fine_size, fine_radius, max_size)
+        _, _, _, xs, ys = _model_axes(length, width, height, fine_size, fine_radius, growth, max_size,
+                                      depth_growth, depth_fine_length, symmetry)
+        levels = column_z_levels(xs, ys, fine_size, fine_radius, max_size)
         line_min, _ = _line_levels(levels)
         n_elements = int(sum(int(np.count_nonzero(levels == m)) * math.ceil(nz / m) for m in Z_LEVELS))
         n_nodes = int(sum(int(np.count_nonzero(line_min == m)) * (math.ceil(nz / m) + 1) for m in Z_LEVELS))
     return n_elements, n_nodes, min_size
+
+
+def estimate_cell_heights(length: float, width: float, height: float, fine_size: float, fine_radius: float,
+                          growth: float = 1.15, max_size: float | None = None, depth_growth: float = 1.0,
+                          depth_fine_length: float | None = None, symmetry: str = "full",
+                          far_field_coarsening: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(heights, counts, reach)`` of the cells of :func:`graded_block`, in groups, without
+    building the mesh (for the cost model's subcycling share, solver/estimate.py): each group's
+    smallest edge (a brick's time-step length, volume over largest face), its number of cells, and
+    the larger of |x|, |y| of the nearest point of its column to the shot line. Coarsened columns
+    have m times the z size over ceil(nz / m) cells."""
+    _, _, z_runs, xs, ys = _model_axes(length, width, height, fine_size, fine_radius, growth, max_size,
+                                          depth_growth, depth_fine_length, symmetry)
+
+    transverse = np.minimum.outer(np.diff(xs), np.diff(ys)).ravel()
+    reach = np.maximum.outer(_interval_distance(xs), _interval_distance(ys)).ravel()
+    nz = sum(n for _, n in z_runs)
+    if far_field_coarsening:
+        levels = column_z_levels(xs, ys, fine_size, fine_radius, max_size).ravel()
+        return (np.minimum(transverse, levels * fine_size), np.array([math.ceil(nz / m) for m in levels]),
+                reach)
+    z_sizes = np.array([size for size, _ in z_runs])
+    z_counts = np.array([n for _, n in z_runs])
+    ones = np.ones_like(transverse)
+    return (np.minimum.outer(transverse, z_sizes).ravel(), np.multiply.outer(ones, z_counts).ravel(),
+            np.multiply.outer(reach, np.ones_like(z_sizes)).ravel())
 
 
 def _line_levels(levels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -219,17 +264,13 @@ def column_z_levels(xs: np.ndarray, ys: np.ndarray, z_size: float, fine_radius: 
     shot line (x = y = 0) keep level 1."""
     dx, dy = np.diff(xs), np.diff(ys)
 
-    def nearest(coords):      # distance of each cell interval from 0
-        lo, hi = coords[:-1], coords[1:]
-        return np.where((lo <= 0.0) & (hi >= 0.0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
-
     transverse = np.maximum.outer(dx, dy)
     cap = math.inf if max_size is None else max_size
     levels = np.ones(transverse.shape, dtype=np.int64)
     for m in Z_LEVELS[1:]:
         fits = (m * z_size <= transverse * (1 + _EDGE_TOL)) & (m * z_size <= cap * (1 + _EDGE_TOL))
         levels[fits] = m
-    distance = np.hypot.outer(nearest(xs), nearest(ys))
+    distance = np.hypot.outer(_interval_distance(xs), _interval_distance(ys))
     levels[distance < PROTECTED_RADII * fine_radius * (1 - _EDGE_TOL)] = 1
     return levels
 
@@ -264,17 +305,10 @@ def graded_block(
     Z_LEVELS); the mesh then carries the ties of its hanging nodes (``mesh.ties``) and ``grid``
     holds the fine grid lines (a coarsened column uses every m-th z line).
     """
-    _check_symmetry(symmetry)
-    x_runs, y_runs, z_runs = _block_axes_runs(
-        length, width, height, fine_size, fine_radius, growth, max_size, depth_growth,
-        depth_fine_length,
-    )
-    mirror_x, mirror_y = _mirror_flags(symmetry)
-    xs = runs_to_coordinates(x_runs, width / 2)
-    ys = runs_to_coordinates(y_runs, height / 2)
-    xs = mirrored(xs) if mirror_x else xs
-    ys = mirrored(ys) if mirror_y else ys
+    x_runs, y_runs, z_runs, xs, ys = _model_axes(length, width, height, fine_size, fine_radius, growth, max_size,
+                                                 depth_growth, depth_fine_length, symmetry)
     zs = runs_to_coordinates(z_runs, length)
+    mirror_x, mirror_y = _mirror_flags(symmetry)
 
     levels = None
     if far_field_coarsening:

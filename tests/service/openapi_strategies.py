@@ -155,11 +155,11 @@ class Strategies:
         def draw(draw_):
             out = dict(example)
             for key, sub in r["properties"].items():
-                how = draw_(st.sampled_from(["keep"] * 8 + ["schema", "near"]), label=key)
+                how = draw_(st.sampled_from(["keep"] * 8 + ["schema", "near"]))
                 if how == "schema":
-                    out[key] = draw_(self.from_schema(sub), label=key)
+                    out[key] = draw_(self.from_schema(sub))
                 elif how == "near" and key in example:
-                    out[key] = draw_(self.near(sub, example[key]), label=key)
+                    out[key] = draw_(self.near(sub, example[key]))
             return out
         return draw()
 
@@ -190,17 +190,17 @@ class Strategies:
             params, headers = [], {}
             for p in op.get("parameters", []):
                 name, where, schema = p["name"], p["in"], p.get("schema", {})
-                if where != "path" and not p.get("required") and draw_(st.booleans(), label=f"omit {name}"):
+                if where != "path" and not p.get("required") and draw_(st.booleans()):
                     continue
                 how = draw_(st.sampled_from((["example"] * 2 if name in self.examples else ["schema"]) + ["schema"]
-                                            + ["nasty"]), label=f"{name} from")
+                                            + ["nasty"]))
                 if how == "example":
-                    value = draw_(st.sampled_from(self.examples[name]), label=name)
+                    value = draw_(st.sampled_from(self.examples[name]))
                 elif how == "schema":
-                    value = draw_(self.from_schema(schema), label=name)
+                    value = draw_(self.from_schema(schema))
                 else:
                     conforming = False
-                    value = draw_(header_text if where == "header" else nasty_text, label=name)
+                    value = draw_(header_text if where == "header" else nasty_text)
                 if where == "path":
                     url = url.replace("{" + name + "}", quote(_text(value), safe="/" if name == "name" else ""))
                 elif where == "query":
@@ -211,35 +211,34 @@ class Strategies:
                     text = _text(value)
                     if not all(0x20 <= ord(ch) <= 0x7E for ch in text):
                         conforming = False
-                        text = draw_(header_text, label=f"{name} (sendable)")
+                        text = draw_(header_text)
                     headers[name] = text.strip(" \t")     # h11 sends no value with surrounding blanks
             if any(seg in (".", "..") for seg in url.split("/")):
                 conforming = False          # the client resolves dot segments: the request goes to another route
-            if draw_(st.integers(0, 9), label="extra query") == 0:
-                params.append((draw_(st.text(max_size=8), label="extra name"), draw_(nasty_text, label="extra")))
+            if draw_(st.integers(0, 9)) == 0:
+                params.append((draw_(st.text(max_size=8)), draw_(nasty_text)))
             content = None
             body = op.get("requestBody")
             if body is not None:
                 schema = ((body.get("content") or {}).get("application/json") or {}).get("schema", True)
                 example = self.examples.get("body " + path)
                 kind = draw_(st.sampled_from((["example"] * 3 if example is not None else [])
-                                             + ["schema", "schema", "broken", "broken", "json", "bytes", "none"]),
-                             label="body kind")
+                                             + ["schema", "schema", "broken", "broken", "json", "bytes", "none"]))
                 if kind == "none":
                     conforming = conforming and not body.get("required")
                 elif kind == "bytes":
                     conforming = False
-                    content = draw_(st.binary(max_size=200), label="body bytes")
+                    content = draw_(st.binary(max_size=200))
                 else:
                     if kind not in ("schema", "example"):
                         conforming = False
                     strategy = {"example": lambda: self.near(schema, example),
                                 "schema": lambda: self.from_schema(schema),
                                 "broken": lambda: self.broken(schema, example), "json": lambda: any_json}[kind]()
-                    content = json.dumps(draw_(strategy, label="body")).encode()
+                    content = json.dumps(draw_(strategy)).encode()
                 headers["Content-Type"] = draw_(st.sampled_from(
                     ["application/json"] * 6 + ["text/plain", "application/x-www-form-urlencoded",
-                                                "application/json; charset=utf-8"]), label="content type")
+                                                "application/json; charset=utf-8"]))
             return Request(method, path, url, params, headers, content, conforming)
         return draw()
 

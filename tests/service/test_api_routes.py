@@ -389,8 +389,12 @@ def test_events_stream_until_the_job_ends(client):
     e = engine_of(client)
     jid = submit(client).json()["jobID"]
 
+    streaming = threading.Event()
+
     def run_it():
-        time.sleep(0.3)
+        # claim only once the stream has sent its first event (on a loaded machine the stream can
+        # take longer to open than any fixed delay, and would then start at 'running')
+        streaming.wait(30)
         c = q.claim(e, "w", 30)
         for p in (25, 50, 75):
             time.sleep(0.6)
@@ -414,6 +418,7 @@ def test_events_stream_until_the_job_ends(client):
             elif line == "" and "data" in ev:
                 events.append(ev)
                 ev = {}
+                streaming.set()
     t.join()
     statuses = [(x["data"]["status"], x["data"]["progress"]) for x in events]
     assert statuses[0] == ("accepted", 0) and statuses[-1] == ("successful", 100)

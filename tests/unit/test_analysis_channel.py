@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from solver.analysis.channel import cavity_opening, permanent_channel, temporary_cavity
-from solver.analysis.geometry import depth_bins, detect_symmetry, hex_volumes
+from solver.analysis.geometry import depth_bins, detect_symmetry
+from solver.model import element_geometry
 from synthetic_mesh import block_mesh, centroids
 
 H = 1e-3            # element size, m
@@ -26,7 +27,7 @@ def test_geometry_helpers():
     nodes, elements = model("quarter")
     assert detect_symmetry(nodes) == "quarter"
     assert detect_symmetry(model("half")[0]) == "half" and detect_symmetry(model("full")[0]) == "full"
-    np.testing.assert_allclose(hex_volumes(nodes, elements), H**3)
+    np.testing.assert_allclose(element_geometry(nodes, elements)[0], H**3)
     np.testing.assert_allclose(depth_bins(0.25, 0.1), [0, 0.1, 0.2, 0.25])
 
 

@@ -28,7 +28,7 @@ def test_the_fit_recovers_a_linear_step_cost():
 def test_the_estimates_use_the_stored_model_and_say_whether_it_is_calibrated(tmp_path, monkeypatch):
     path = tmp_path / "cost_model.json"
     monkeypatch.setenv("WOUNDSIM_COST_MODEL", str(path))
-    scene = Scene(**BB)
+    scene = Scene(**BB, effects={"time_subcycling": False})
     default = estimate.estimate_scene(scene, threads=1)
     assert default["cost_model"]["calibrated"] is False
     path.write_text(json.dumps({"ns_per_element_cycle_1_thread": 520.0, "ns_per_element_cycle_2_threads": 300.0,
@@ -41,6 +41,12 @@ def test_the_estimates_use_the_stored_model_and_say_whether_it_is_calibrated(tmp
     assert p["predicted_wall_s"] == pytest.approx(p["steps"] * p["gel_elements"] * 520e-9, rel=1e-9)  # rigid BB
     two = estimate.estimate_scene(scene, threads=2)["presets"]["preview"]
     assert two["predicted_wall_s"] == pytest.approx(p["predicted_wall_s"] * 300.0 / 520.0, rel=1e-9)
+    # the planner's quarter model is subcycled: its gel elements count by the share updated, at the
+    # higher cost of a subcycled update
+    sub = estimate.estimate_scene(Scene(**BB), threads=1)["presets"]["preview"]
+    assert 0.3 < sub["element_update_share"] < 1.0
+    assert sub["predicted_wall_s"] == pytest.approx(sub["steps"] * sub["gel_elements"] * sub["element_update_share"]
+                                                    * estimate.SUBCYCLED_UPDATE_COST * 520e-9, rel=1e-9)
 
 
 def test_calibrate_runs_real_cases_and_stores_what_it_measured(tmp_path, monkeypatch):

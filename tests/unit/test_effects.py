@@ -103,9 +103,16 @@ def test_far_field_coarsening_is_dropped_for_a_yawed_bullet_that_can_tumble_off_
     assert effects.far_field_coarsening is False and "tumbles" in why["far_field_coarsening"].reason
 
 
-def test_time_subcycling_is_opt_in_with_its_reason_and_can_be_forced_on():
+def test_time_subcycling_is_on_for_quarter_and_half_models_and_off_for_the_full_model():
     effects, why = _plan(projectile="7n6", impact_velocity_m_s=918)
-    assert effects.time_subcycling is False and "every 2nd or 4th step" in why["time_subcycling"].reason
-    assert "-3.7 %" in why["time_subcycling"].reason
-    effects, why = _plan(projectile="bb-4.5", impact_velocity_m_s=179.8, effects={"time_subcycling": True})
+    assert effects.model_extent == "quarter" and effects.time_subcycling is True
+    assert "every 2nd or 4th step" in why["time_subcycling"].reason and "within 1.2 %" in why["time_subcycling"].reason
+    effects, why = _plan(projectile="7n6", impact_velocity_m_s=918, yaw_deg=1.5, spin=False)
+    assert effects.model_extent == "half" and effects.time_subcycling is True
+    effects, why = _plan(projectile="bb-4.5", impact_velocity_m_s=179.8, effects={"model_extent": "full"})
+    assert effects.time_subcycling is False and "-3.7 %" in why["time_subcycling"].reason
+    effects, why = _plan(projectile="bb-4.5", impact_velocity_m_s=179.8, effects={"model_extent": "full",
+                                                                                 "time_subcycling": True})
     assert effects.time_subcycling is True and why["time_subcycling"].forced
+    effects, why = _plan(projectile="bb-4.5", impact_velocity_m_s=179.8, effects={"time_subcycling": False})
+    assert effects.time_subcycling is False and why["time_subcycling"].forced

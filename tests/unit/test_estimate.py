@@ -50,3 +50,32 @@ def test_time_step_follows_speed_and_cell_size():
     assert stable_time_step(scene, "standard", True, finest / 2, 100.0) == pytest.approx(slow / 2)
     assert stable_time_step(scene, "standard", False, finest) < fast      # thin jacket cells
     assert channel_thinning(scene) == pytest.approx(0.4066, abs=1e-4)     # exp(-0.9)
+
+
+def test_the_subcycling_share_uses_the_solver_level_rule():
+    from solver import estimate
+    from solver.kernels import subcycle
+    assert (estimate.SUBCYCLE_MAX_LEVEL, estimate.SUBCYCLE_LEVEL_MARGIN, estimate.SUBCYCLE_ZONE_RADII) == \
+        (subcycle.MAX_LEVEL, subcycle.LEVEL_MARGIN, subcycle.ZONE_RADII)
+
+
+# (scene, effects, share of the element updates recorded by the subcycled run, timings.element_update_ratio):
+# the 7N6 preview to its exit, session 12 (tensor mesh) and session 13 (far field coarsened); both are
+# half models, so the planner subcycles them
+SUBCYCLED = [
+    ("7n6_918.yaml", {"far_field_coarsening": False}, 0.502),
+    ("7n6_918.yaml", {"far_field_coarsening": True}, 0.476),
+]
+
+
+@pytest.mark.parametrize("path, effects, share", SUBCYCLED)
+def test_predicted_subcycling_share_matches_recorded_runs_within_10_percent(path, effects, share):
+    from solver.estimate import estimate_scene
+    with open(EXAMPLES / path) as f:
+        scene = parse_scene({**yaml.safe_load(f), "preset": "preview", "effects": effects})
+    predicted = estimate_scene(scene)["presets"]["preview"]
+    assert predicted["element_update_share"] == pytest.approx(share, rel=0.10)
+    plain = estimate_scene(parse_scene({**scene.model_dump(), "effects": {**effects, "time_subcycling": False}}))
+    assert plain["presets"]["preview"]["element_update_share"] == 1.0
+    # the wall-time prediction counts only the updates done
+    assert predicted["predicted_wall_s"] < plain["presets"]["preview"]["predicted_wall_s"]
