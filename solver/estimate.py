@@ -3,10 +3,10 @@ before anything runs (pure Python: the API calls it without importing numba).
 
 wall time = elements x steps x (ns per element-cycle), plus the contact pass per step and the
 case's set-up and output; with time subcycling the gel's elements count by the share of them updated
-per step (subcycled_update_share) times what a subcycled update costs more (SUBCYCLED_UPDATE_COST); the costs are the ones measured on this machine by
-`woundsim bench calibrate` (solver/calibrate.py: real short cases, stored in a calibration file
-that `cost_model()` reads); the defaults below, measured on the project's 2-core machine of
-2026-12-12, stand in until then.
+per step (subcycled_update_share) times what a subcycled update costs more (SUBCYCLED_UPDATE_COST);
+the costs are the ones measured on this machine by `woundsim bench calibrate` (solver/calibrate.py:
+real short cases, stored in a calibration file that `cost_model()` reads); the defaults below,
+measured on the project's 2-core machine of 2026-12-12, stand in until then.
 
 Simulated time, when the scene does not give one, comes from a Poncelet penetration model
 m dv/dt = -(1/2 rho Cd A v^2 + A R) (physics_reference §5a/§5c) with constants that
