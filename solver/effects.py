@@ -155,8 +155,16 @@ def plan_effects(scene: Scene) -> Effects:
     # (-3.7 %, session 11, beyond the 3 % a reduction may cost; -1.7 % with every element kept at level 0:
     # its rigid contact follows the step size) and at 78.0 instead of 79.5 m/s (-1.9 %) in session 13 after
     # a rebuild that changed only round-off. So subcycling is on for the extents where it kept the headlines
-    # in every measurement and off for the full model
-    if extent in ("quarter", "half"):
+    # in every measurement and off for the full model. All those pairs have rigid projectiles; the deforming
+    # V-MAX (validation case v-max-918, preview, quarter) subcycled by default stopped at 158.5 mm with a
+    # frontal area of 15.0x against 146.3 mm and 3.86x plain (session 10; target < 150 mm): off for
+    # deformable projectiles until that is understood
+    if not rigid:
+        subcycling = decide("time_subcycling", False,
+                            "deformable projectile: subcycled, the V-MAX at 918 m/s (quarter model) stopped at "
+                            "158.5 mm with a 15x frontal area instead of 146 mm and 3.9x, so its cells and the "
+                            "gel around them are all updated every step; force it on for a faster look")
+    elif extent in ("quarter", "half"):
         subcycling = decide("time_subcycling", True,
                             f"{extent} model: cells away from the bullet are updated every 2nd or 4th step "
                             "(nodal partition, Belytschko et al. 1979): 0.45-0.8 of the element updates; measured "

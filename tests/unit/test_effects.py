@@ -116,3 +116,7 @@ def test_time_subcycling_is_on_for_quarter_and_half_models_and_off_for_the_full_
     assert effects.time_subcycling is True and why["time_subcycling"].forced
     effects, why = _plan(projectile="bb-4.5", impact_velocity_m_s=179.8, effects={"time_subcycling": False})
     assert effects.time_subcycling is False and why["time_subcycling"].forced
+    # a deformable projectile stays plain (the V-MAX's validation missed with subcycling)
+    effects, why = _plan(projectile="vmax-5.45", impact_velocity_m_s=918, spin=False)
+    assert effects.model_extent == "quarter" and effects.rigid_projectile is False
+    assert effects.time_subcycling is False and "158.5 mm" in why["time_subcycling"].reason
