@@ -162,7 +162,7 @@ def _interval_distance(coords: np.ndarray) -> np.ndarray:
 
 
 def _model_axes(length, width, height, fine_size, fine_radius, growth, max_size, depth_growth,
-                   depth_fine_length, symmetry):
+                depth_fine_length, symmetry):
     """(x runs, y runs, z runs, x and y cell edges of the model, mirrored where it spans both sides)
     of :func:`graded_block`."""
     _check_symmetry(symmetry)
@@ -226,8 +226,7 @@ def estimate_cell_heights(length: float, width: float, height: float, fine_size:
     the larger of |x|, |y| of the nearest point of its column to the shot line. Coarsened columns
     have m times the z size over ceil(nz / m) cells."""
     _, _, z_runs, xs, ys = _model_axes(length, width, height, fine_size, fine_radius, growth, max_size,
-                                          depth_growth, depth_fine_length, symmetry)
-
+                                       depth_growth, depth_fine_length, symmetry)
     transverse = np.minimum.outer(np.diff(xs), np.diff(ys)).ravel()
     reach = np.maximum.outer(_interval_distance(xs), _interval_distance(ys)).ravel()
     nz = sum(n for _, n in z_runs)

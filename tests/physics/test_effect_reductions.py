@@ -13,7 +13,7 @@ preview preset, 1 numba thread, no result files) and their headlines are compare
 * rigid vs deformable projectile: the steel BB at the calibration speed (quarter model);
 * far-field coarsening on vs off (solver/mesh/block.py): the quarter-model BB and 7N6 shots above;
 * time subcycling (solver/kernels/subcycle.py), which the planner switches on for quarter and half
-  models: on against forced off on the two quarter shots and the yawed half-model 7N6; forced on
+  models of rigid projectiles (every scene here): on against forced off on the two quarter shots and the yawed half-model 7N6; forced on
   against off on the full-model BB, whose exit velocity moved by -3.7 % in session 11 and -1.9 % in
   session 13 (round-off apart): why the planner keeps it off for full models (SUBCYCLING_MISSES);
 * every other pair runs with subcycling forced off on both sides, so that each pair measures one
@@ -316,8 +316,9 @@ def subcycling_runs(runner: Runner, name: str) -> tuple[dict, dict, dict]:
 @pytest.mark.parametrize("name, headline", list(_subcycling_cases()))
 def test_time_subcycling_keeps_the_headline_within_3_percent_and_updates_fewer_elements(runner, name, headline):
     planned, subcycled, plain = subcycling_runs(runner, name)
-    # the planner subcycles quarter and half models and leaves full models plain
-    assert decision(planned, "time_subcycling") is (planned["model"]["extent"] in ("quarter", "half"))
+    # the planner subcycles quarter and half models of rigid projectiles and leaves full models plain
+    assert decision(planned, "time_subcycling") is (planned["model"]["extent"] in ("quarter", "half")
+                                                    and planned["model"]["rigid_projectile"])
     assert decision(subcycled, "time_subcycling") is True and decision(plain, "time_subcycling") is False
     a, b = subcycled["headline"][headline], plain["headline"][headline]
     work_ratio, wall_ratio = cost_ratios(subcycled, plain)
