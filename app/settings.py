@@ -13,7 +13,7 @@
 | `WOUNDSIM_SOLVER_NICE` | `10` | how far each solver process lowers its own CPU priority (`nice`, 0–19): with solvers on every core the API and the workers' lease renewals still get the CPU at once. Each solver process also starts a scheduler session of its own and sets that session's autogroup to the same nice, since on Linux with autogroups a nice counts only within its session (`worker.runner.lower_priority`). Figures in `app/README.md` (load). |
 | `WOUNDSIM_POLL_S` | `1.0` | how often an idle worker looks for work. |
 | `WOUNDSIM_LOG_LEVEL` | `INFO` | log level of `woundsim serve` and the workers. |
-| `WOUNDSIM_NUMBA_CACHE` | `~/.cache/woundsim-numba` | where the solver processes keep numba's compiled kernels (a folder per hash of the kernel sources); read by `solver/kernels/__init__.py`, which the solver, a pure library, reads itself. Must be writable: a process that compiles the kernels itself gives round-off-different results (`solver/kernels/warmup.py`). |
+| `WOUNDSIM_NUMBA_CACHE` | `~/.cache/woundsim-numba` | where the solver processes keep numba's compiled kernels (a folder per hash of the kernel sources, their folder and their files' times and sizes); read by `solver/kernels/__init__.py`, which the solver, a pure library, reads itself. Must be writable: a process that compiles the kernels itself gives round-off-different results (`solver/kernels/warmup.py`). |
 | `WOUNDSIM_KERNEL_WARMUP` | `1` | `0` stops the solver compiling its kernels in a warm-up child on a cold cache (`solver/kernels/warmup.py`); read by the solver itself. |
 """
 from __future__ import annotations

@@ -5,7 +5,12 @@ Importing this package compiles (or loads from cache) the kernels; the API never
 numba's on-disk cache keys each function on its own source file only: a kernel that inlines a
 function from another file would be loaded stale after that file changed. So the cache lives
 in a folder named after a hash of every source file the kernels compile from; any change to
-them starts a fresh cache. `WOUNDSIM_NUMBA_CACHE` overrides the parent folder.
+them starts a fresh cache. The hash also takes the folder the sources lie in and each file's
+modification time and size, because numba files its cache under a hash of the source folder's
+path and drops an entry whose file's time or size changed: a second checkout of the same sources
+(a CI clone), or a file rewritten with the same text (git stash, checkout), would otherwise find
+the warm-up's marker (warmup.py) and still compile in the process. `WOUNDSIM_NUMBA_CACHE`
+overrides the parent folder.
 """
 import hashlib
 import os
@@ -13,22 +18,28 @@ from pathlib import Path
 
 import numba
 
-_SOLVER = Path(__file__).resolve().parent.parent
-_KERNEL_SOURCES = sorted([*(_SOLVER / "kernels").glob("*.py"), *(_SOLVER / "materials").glob("*.py"),
-                          *(_SOLVER / "contact").glob("*.py"), *(_SOLVER / "rigid").glob("*.py"),
-                          _SOLVER / "erosion.py", _SOLVER / "analysis" / "penetration.py"])
+SOLVER_DIR = Path(__file__).resolve().parent.parent
 
 
-def _source_hash() -> str:
-    digest = hashlib.sha256()
-    for path in _KERNEL_SOURCES:
+def kernel_sources(solver_dir: Path) -> list[Path]:
+    """The source files the kernels compile from (inlined callees included)."""
+    return sorted([*(solver_dir / "kernels").glob("*.py"), *(solver_dir / "materials").glob("*.py"),
+                   *(solver_dir / "contact").glob("*.py"), *(solver_dir / "rigid").glob("*.py"),
+                   solver_dir / "erosion.py", solver_dir / "analysis" / "penetration.py"])
+
+
+def source_hash(solver_dir: Path = SOLVER_DIR) -> str:
+    """Name of the cache folder: the kernel sources' text, their folder, their times and sizes."""
+    digest = hashlib.sha256(str(solver_dir).encode())
+    for path in kernel_sources(solver_dir):
         if path.exists():
-            digest.update(path.name.encode())
+            stat = path.stat()
+            digest.update(f"{path.name} {stat.st_mtime_ns} {stat.st_size}".encode())
             digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 
 
-CACHE_DIR = Path(os.environ.get("WOUNDSIM_NUMBA_CACHE", Path.home() / ".cache" / "woundsim-numba")) / _source_hash()
+CACHE_DIR = Path(os.environ.get("WOUNDSIM_NUMBA_CACHE", Path.home() / ".cache" / "woundsim-numba")) / source_hash()
 numba.config.CACHE_DIR = str(CACHE_DIR)
 
 # compile in a child process if the cache is cold, so that this process runs cached code like

@@ -25,6 +25,7 @@ from solver.erosion import FIRST_RAMP, next_alive_factor
 from solver.kernels.hex8 import (FASTMATH, characteristic_length, hourglass_spring_stiffness, rotate_hourglass_springs,
                                  viscous_hourglass, volume_gradients)
 from solver.kernels.hex8_selective import selective_reduced_range
+from solver.kernels.schedule import spread_stride
 from solver.kernels.scratch import stack_array_3x3, stack_array_3x8
 from solver.materials import params as P
 from solver.materials.eos import cold_pressure, update_pressure
@@ -64,7 +65,12 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
     n_chunks = chunk_dt.shape[0]
     (_, elem_level, elem_t_last, elem_dt_stable, x_snapshot, _, _) = subcycle
     subcycling = elem_level.shape[0] == n_elements and n_elements > 0
-    for chunk in prange(n_chunks):
+    # a substep that updates only the level-0 cells near the bullet visits the chunks in an order that
+    # gives each thread its share of them (schedule.py); a pass over (nearly) all elements keeps the
+    # plain order, whose neighbouring chunks share nodes in the cache (5 % faster)
+    stride = spread_stride(n_chunks) if subcycling and phase & 1 == 1 else 1
+    for visit in prange(n_chunks):
+        chunk = (visit * stride) % n_chunks
         xe = stack_array_3x8()
         ve = stack_array_3x8()
         b = stack_array_3x8()
@@ -79,17 +85,18 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
             factor = alive[e]
             if factor <= 0.0:
                 continue
+            level = 0
+            if subcycling:
+                level = elem_level[e]
+                if phase & ((1 << level) - 1) != 0:
+                    continue               # held: not this element's substep (metal is at level 0)
             mi = material[e]
             if mp[mi, P.ELEMENT_FORMULATION] == P.SELECTIVE_REDUCED:
                 has_selective = True       # done after this loop (selective_reduced_range)
                 continue
             dte = dt_old
-            level = 0
             from_displacement = False
             if subcycling:
-                level = elem_level[e]
-                if phase & ((1 << level) - 1) != 0:
-                    continue               # held: not this element's substep
                 dte = time_now - elem_t_last[e]
                 from_displacement = dte > 1.5 * dt_old
             for a in range(8):

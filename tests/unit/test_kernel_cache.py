@@ -90,3 +90,23 @@ def test_a_cold_cache_gives_the_same_numbers_as_a_warm_one(tmp_path):
     assert others["compiled"] == [], f"signatures the warm-up does not reach: {others['compiled']}"
     warm = _run(scene, verify=False, env=env)
     assert warm["compiled"] == [] and cold["runs"] == warm["runs"]
+
+
+def test_cache_folder_follows_the_sources_their_folder_and_their_times(tmp_path):
+    """numba files its cache under a hash of the source folder's path and drops an entry whose file's
+    time or size changed, so the warm-up's marker must be new for another checkout of the same sources
+    and for a rewritten file: else that process finds the marker and still compiles in-process."""
+    import shutil
+
+    from solver.kernels import SOLVER_DIR, source_hash
+    copy = tmp_path / "solver"
+    shutil.copytree(SOLVER_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))   # times kept
+    assert source_hash(copy) != source_hash(SOLVER_DIR)
+    first = source_hash(copy)
+    assert source_hash(copy) == first
+    rewritten = copy / "kernels" / "cycle.py"
+    stat = rewritten.stat()
+    os.utime(rewritten, ns=(stat.st_atime_ns, stat.st_mtime_ns + 10 ** 9))       # same text, new time
+    assert source_hash(copy) != first
+    os.utime(rewritten, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+    assert source_hash(copy) == first
