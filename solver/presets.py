@@ -34,7 +34,8 @@ PRESETS: dict[str, AccuracyPreset] = {p.name: p for p in (
     AccuracyPreset("preview", 3.0, 2.5, 1.25, 8e-3, 1.0, 2, 0.9, 6, 1e-6,
                    "coarse look within seconds: trends only"),
     AccuracyPreset("standard", 5.0, 3.0, 1.15, 6e-3, 1.0, 3, 0.9, 11, 1e-6,
-                   "default: depth and exit velocity within a few percent of the finest run"),
+                   "default, minutes on a lab machine; not mesh-converged for a tumbling bullet's speed loss "
+                   "(7N6 918 m/s: exit 137 m/s against 277 m/s at fine, 2026-12-20): check such numbers at fine"),
     AccuracyPreset("fine", 8.0, 3.5, 1.12, 4e-3, 1.0, 4, 0.9, 21, 0.5e-6,
                    "publication figures"),
     AccuracyPreset("reference", 12.0, 4.0, 1.10, 3e-3, 1.0, 6, 0.8, 21, 0.25e-6,

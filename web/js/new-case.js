@@ -16,7 +16,7 @@ const KNOWN_FIELDS = new Set([...NUMBER_FIELDS, "title", "projectile", "projecti
 
 const PRESET_TEXT = {
   preview: ["Preview", "a coarse look: trends only"],
-  standard: ["Standard", "depth and exit velocity within a few percent"],
+  standard: ["Standard", "the default; a tumbling bullet's exit speed is not converged here: check it at Fine"],
   fine: ["Fine", "for publication figures"],
   reference: ["Reference", "convergence reference; expensive"],
 };
