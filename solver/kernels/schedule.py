@@ -18,8 +18,9 @@ results are stored by chunk and reduced in chunk order afterwards, so the order 
 
 The element pass takes this order in the substeps that update the level-0 cells alone (odd phases):
 7N6 preview at 0.2 ms (9 537 cells at level 0, 8 253 of them in the first half of the numbering),
-2 threads, 2.8-3.0 instead of 4.2-4.3 ms per such pass. A pass over (nearly) all elements keeps the
-plain order: there it was 5 % slower (20.9-21.1 against 19.3-20.0 ms), as neighbouring chunks share
+2 threads, fastest of 25 passes in each of three interleaved pairs of runs: 1.96-3.45 against 3.35-4.59
+ms per such pass (session 14, a VM with heavy hypervisor steal). A pass over (nearly) all elements keeps
+the plain order: there it was 5 % slower (20.9-21.1 against 19.3-20.0 ms), as neighbouring chunks share
 nodes that stay in the cache.
 """
 import numba
@@ -51,7 +52,7 @@ def spread_stride(n_chunks):
     """h of the visiting order i -> (i * h) mod n_chunks (the module text; 1 for n_chunks <= 2)."""
     if n_chunks <= 2:
         return 1
-    stride = max(1, int(n_chunks * GOLDEN_CONJUGATE))
+    stride = int(n_chunks * GOLDEN_CONJUGATE)
     while _gcd(stride, n_chunks) != 1:
         stride += 1
     return _inverse_modulo(stride, n_chunks)

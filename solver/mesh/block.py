@@ -161,19 +161,23 @@ def _interval_distance(coords: np.ndarray) -> np.ndarray:
     return np.where((lo <= 0.0) & (hi >= 0.0), 0.0, np.minimum(np.abs(lo), np.abs(hi)))
 
 
+def _model_xy(x_runs, y_runs, width, height, symmetry):
+    """x and y cell edges of the model, mirrored where it spans both sides of the shot line."""
+    mirror_x, mirror_y = _mirror_flags(symmetry)
+    xs = runs_to_coordinates(x_runs, width / 2)
+    ys = runs_to_coordinates(y_runs, height / 2)
+    return (mirrored(xs) if mirror_x else xs), (mirrored(ys) if mirror_y else ys)
+
+
 def _model_axes(length, width, height, fine_size, fine_radius, growth, max_size, depth_growth,
                 depth_fine_length, symmetry):
-    """(x runs, y runs, z runs, x and y cell edges of the model, mirrored where it spans both sides)
-    of :func:`graded_block`."""
+    """(x runs, y runs, z runs, x and y cell edges of the model) of :func:`graded_block`."""
     _check_symmetry(symmetry)
     x_runs, y_runs, z_runs = _block_axes_runs(
         length, width, height, fine_size, fine_radius, growth, max_size, depth_growth,
         depth_fine_length,
     )
-    mirror_x, mirror_y = _mirror_flags(symmetry)
-    xs = runs_to_coordinates(x_runs, width / 2)
-    ys = runs_to_coordinates(y_runs, height / 2)
-    return x_runs, y_runs, z_runs, (mirrored(xs) if mirror_x else xs), (mirrored(ys) if mirror_y else ys)
+    return (x_runs, y_runs, z_runs, *_model_xy(x_runs, y_runs, width, height, symmetry))
 
 
 def estimate_block_counts(
@@ -207,8 +211,7 @@ def estimate_block_counts(
     min_size = min(s for r in runs for s, _ in r)
     if far_field_coarsening and cells[0] * cells[1] <= 4_000_000:
         nz = cells[2]
-        _, _, _, xs, ys = _model_axes(length, width, height, fine_size, fine_radius, growth, max_size,
-                                      depth_growth, depth_fine_length, symmetry)
+        xs, ys = _model_xy(runs[0], runs[1], width, height, symmetry)
         levels = column_z_levels(xs, ys, fine_size, fine_radius, max_size)
         line_min, _ = _line_levels(levels)
         n_elements = int(sum(int(np.count_nonzero(levels == m)) * math.ceil(nz / m) for m in Z_LEVELS))
