@@ -62,6 +62,11 @@ def add_solver_commands(sub: argparse._SubParsersAction) -> None:
     a.add_argument("--presets", default="preview,standard,fine", help="comma-separated presets, coarse to fine")
     a.add_argument("-o", "--out", required=True)
     a.add_argument("--threads", type=int, default=None)
+    a.add_argument("--repeats", type=int, default=1,
+                   help="run each preset this many times, the impact velocity nudged between runs, and report "
+                        "the spread beside the error (a tumbling bullet reacts to tiny changes)")
+    a.add_argument("--perturbation", type=float, default=None,
+                   help="relative nudge of the impact velocity between repeats (default 1e-4)")
     a.add_argument("--json", action="store_true")
     a.set_defaults(func=_study_accuracy)
 
@@ -262,7 +267,7 @@ def _study_accuracy(args) -> int:
 
     from solver.presets import PRESETS
     from solver.scene import SceneError, load_scene
-    from solver.study import accuracy_study, format_rows
+    from solver.study import DEFAULT_PERTURBATION, accuracy_study, format_rows
     presets = [p.strip() for p in args.presets.split(",") if p.strip()]
     unknown = [p for p in presets if p not in PRESETS]
     if unknown:
@@ -273,7 +278,17 @@ def _study_accuracy(args) -> int:
     except (SceneError, OSError, ValueError) as exc:
         print(exc, file=sys.stderr)
         return 2
-    result = accuracy_study(scene, presets, Path(args.out), args.threads)
+    perturbation = DEFAULT_PERTURBATION if args.perturbation is None else args.perturbation
+    if args.repeats < 1 or (args.repeats > 1 and not 0.0 < perturbation < 0.01):
+        print(f"--repeats must be at least 1 and --perturbation in (0, 0.01) (got {args.repeats}, {perturbation})",
+              file=sys.stderr)
+        return 2
+    try:
+        result = accuracy_study(scene, presets, Path(args.out), args.threads, repeats=args.repeats,
+                                perturbation=perturbation)
+    except SceneError as exc:
+        print(f"a nudged impact velocity is not a valid scene: {exc}", file=sys.stderr)
+        return 2
     if args.json:
         print(json.dumps({"rows": result["rows"]}, indent=2))
     else:

@@ -34,10 +34,13 @@ PRESETS: dict[str, AccuracyPreset] = {p.name: p for p in (
     AccuracyPreset("preview", 3.0, 2.5, 1.25, 8e-3, 1.0, 2, 0.9, 6, 1e-6,
                    "coarse look within seconds: trends only"),
     AccuracyPreset("standard", 5.0, 3.0, 1.15, 6e-3, 1.0, 3, 0.9, 11, 1e-6,
-                   "default, minutes on a lab machine; not mesh-converged for a tumbling bullet's speed loss "
-                   "(7N6 918 m/s: exit 137 m/s against 277 m/s at fine, 2026-12-20): check such numbers at fine"),
+                   "default, minutes on a lab machine; the gel's strength is calibrated on the FBI BB shot at "
+                   "this preset (88.9 mm, FBI 85 +- 10 mm). Not mesh-converged: the same BB goes 117.2 mm at fine, "
+                   "and a tumbling 7N6 at 918 m/s exits at 124-137 m/s here against 277 m/s at fine (2026-12-20)"),
     AccuracyPreset("fine", 8.0, 3.5, 1.12, 4e-3, 1.0, 4, 0.9, 21, 0.5e-6,
-                   "publication figures"),
+                   "a finer mesh (4-5x the elements and 5-6x the time of standard) for convergence checks; "
+                   "the gel's strength is calibrated at standard, so fine results are not the validated setting: "
+                   "the FBI BB calibration shot goes 117.2 mm here against 88.9 mm at standard (FBI 85 +- 10 mm)"),
     AccuracyPreset("reference", 12.0, 4.0, 1.10, 3e-3, 1.0, 6, 0.8, 21, 0.25e-6,
                    "convergence reference; expensive"),
 )}

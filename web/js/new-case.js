@@ -16,8 +16,10 @@ const KNOWN_FIELDS = new Set([...NUMBER_FIELDS, "title", "projectile", "projecti
 
 const PRESET_TEXT = {
   preview: ["Preview", "a coarse look: trends only"],
-  standard: ["Standard", "the default; a tumbling bullet's exit speed is not converged here: check it at Fine"],
-  fine: ["Fine", "for publication figures"],
+  standard: ["Standard", "the default, where the gelatin is calibrated (FBI BB shot); not mesh-converged: " +
+    "a tumbling bullet's exit speed can differ a lot at Fine"],
+  fine: ["Fine", "a finer mesh for convergence checks; the gelatin is calibrated at Standard, so the FBI BB " +
+    "goes 117 mm here against 89 mm at Standard"],
   reference: ["Reference", "convergence reference; expensive"],
 };
 const EFFECTS = {
