@@ -18,6 +18,7 @@ from solver.analysis.trajectory import DEFAULT_STOP_SPEED, analyse_trajectory
 from solver.builder import CaseModel
 from solver.output.vtkhdf import ResultWriter
 from solver.output.vtp import BrowserExporter
+from solver.presets import TUMBLE_YAW_DEG, accuracy_cautions
 
 SYMMETRY_FACTOR = {"full": 1.0, "half": 2.0, "quarter": 4.0}
 ZONE_SAMPLES = 60          # stressed-zone samples over the run (besides snapshots)
@@ -313,6 +314,8 @@ class CaseRecorder:
             "time_in_gelatin_ms": _r((traj.exit_time if traj.exited else h["time"][-1] - traj.contact_time) * 1e3, 4),
             "neck_length_mm": _r(traj.neck_length * 1e3, 1) if np.isfinite(traj.neck_length) else None,
             "max_yaw_deg": _r(float(np.nanmax(traj.yaw_deg)), 1),
+            # what this preset's result cannot be trusted for (solver/presets.py, from the measured studies)
+            "accuracy_cautions": accuracy_cautions(scene.preset, bool(np.nanmax(traj.yaw_deg) > TUMBLE_YAW_DEG)),
             "max_stressed_zone_diameter_mm": _r(float(zone_max.max()) * 1e3 if len(zone_max) else 0.0, 1),
             "energy_deposited_J": _r(float(ke[0] - ke[-1]), 2),
             "eroded_projectile_mass_fraction": _r(float(h["bullet_eroded_mass"][-1] / case.projectile.info.mass), 5),

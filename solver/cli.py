@@ -216,9 +216,14 @@ class _ProgressBar:
 
 
 def _print_headline(summary: dict) -> None:
+    cautions = []
     for key, value in summary["headline"].items():
-        if value is not None:
+        if key == "accuracy_cautions":
+            cautions = value or []
+        elif value is not None:
             print(f"  {key:36s} {value}")
+    for caution in cautions:
+        print(f"  caution: {caution['message']}")
 
 
 def _report(args) -> int:

@@ -46,3 +46,37 @@ PRESETS: dict[str, AccuracyPreset] = {p.name: p for p in (
 )}
 
 PRESET_NAMES = tuple(PRESETS)
+
+# A bullet that turned past this yaw tumbled; its exit velocity and neck then depend on when it turned
+TUMBLE_YAW_DEG = 60.0
+# the preset the gelatin's strength was calibrated at (FBI BB shot, solver/reference/materials.py)
+CALIBRATED_PRESET = "standard"
+
+
+def accuracy_cautions(preset: str, tumbled: bool) -> list[dict]:
+    """What a result at `preset` cannot be trusted for, from the measured studies (README "What accuracy
+    costs", 2026-12-20): a list of {"code", "message"} for the result's headline and page."""
+    cautions = []
+    if preset != CALIBRATED_PRESET:
+        deeper = PRESETS[preset].elements_per_diameter > PRESETS[CALIBRATED_PRESET].elements_per_diameter
+        cautions.append({"code": "gel_calibrated_at_standard", "message": (
+            f"The gelatin's strength is calibrated on the FBI BB shot at the {CALIBRATED_PRESET} preset. On this "
+            f"{'finer' if deeper else 'coarser'} mesh the same BB goes "
+            + ("117.2 mm deep (88.9 mm at standard, FBI 85 ± 10 mm): depths here run deeper than the validated "
+               "setting." if deeper else
+               "69.5 mm deep (88.9 mm at standard, FBI 85 ± 10 mm): depths here run shorter than the validated "
+               "setting.")
+        )})
+    if tumbled and preset == "preview":
+        cautions.append({"code": "tumble_chaotic_at_preview", "message": (
+            "The bullet tumbled. At preview its exit velocity and neck are chaotic: the 7N6 at 918 m/s exited at "
+            "34.7, 70.1 and 111.2 m/s for impact velocities 1e-4 apart. Read trends only, or run an ensemble "
+            "(woundsim study accuracy --repeats)."
+        )})
+    elif tumbled:
+        cautions.append({"code": "tumble_not_mesh_converged", "message": (
+            "The bullet tumbled. Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at "
+            "124-130 m/s at standard and 277 m/s at fine, mostly because the coarser mesh drags the bullet more "
+            "before it turns."
+        )})
+    return cautions

@@ -130,6 +130,7 @@ def _flight(scene, info, expanding: bool, end_s: float):
 
 def run_case(scene, out_dir: Path, progress, should_cancel, threads: int) -> dict:
     from solver import plots
+    from solver.presets import TUMBLE_YAW_DEG, accuracy_cautions
     from solver.errors import Cancelled, CaseError
     from solver.output.vtp import BrowserExporter
 
@@ -254,6 +255,7 @@ def run_case(scene, out_dir: Path, progress, should_cancel, threads: int) -> dic
         "max_stressed_zone_diameter_mm": round(float(zone_max[sl].max()) * 1e3, 1),
         "energy_deposited_J": round(float(ke[0] - ke[stop_i]), 1),
         "max_yaw_deg": round(float(yaw[sl].max()), 1),
+        "accuracy_cautions": accuracy_cautions(scene.preset, float(yaw[sl].max()) > TUMBLE_YAW_DEG),
     }
     rigid = next(e["value"] for e in plan_effects(scene) if e["name"] == "rigid_projectile")
     if rigid and info.kind != "sphere":

@@ -57,9 +57,12 @@ def test_woundsim_run_cli_writes_every_file(tmp_path):
     assert "100.0 %" in proc.stderr          # the progress bar reached the end
     summary = _check_case_folder(out, "BB")
     assert summary["headline"]["exited"] is False
+    # a preview result says that the gel is calibrated at standard (solver/presets.py accuracy_cautions)
+    assert [c["code"] for c in summary["headline"]["accuracy_cautions"]] == ["gel_calibrated_at_standard"]
     proc = subprocess.run([sys.executable, "-m", "woundsim", "report", str(out)], capture_output=True, text=True,
                           timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "caution: The gelatin's strength is calibrated" in proc.stdout
 
 
 @pytest.mark.parametrize("bullet, rigid", [("7n6", True), ("vmax-5.45", False)])

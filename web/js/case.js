@@ -184,6 +184,15 @@ function rigidCheckNotice(check) {
     h("a", { class: "btn", href: `index.html?from=${encodeURIComponent(id)}` }, "Edit the inputs and resubmit"));
 }
 
+function accuracyNotice(cautions) {
+  // what this preset's result cannot be trusted for (solver/presets.py accuracy_cautions)
+  if (!Array.isArray(cautions) || !cautions.length) return null;
+  return h("div", { class: "notice caution", id: "accuracy-cautions" },
+    h("h2", {}, "What this accuracy setting can and cannot tell"),
+    ...cautions.map((c) => h("p", { "data-code": c.code }, c.message)),
+    h("p", { class: "small" }, "The measured studies behind these figures are in the README (\u201cWhat accuracy costs\u201d)."));
+}
+
 async function showResults() {
   let res;
   try {
@@ -215,7 +224,8 @@ async function showResults() {
     h("div", { id: "sections", class: "sections" }, h("p", { class: "muted" }, manifestFile ? "Loading…" : "No sections in this result.")));
 
   const caution = rigidCheckNotice(res.headline?.rigid_check);
-  body.replaceChildren(...[caution, headline, grid, viewerCard, sectionsCard, downloadsCard(files), detailsCard(res, inp)]
+  const accuracy = accuracyNotice(res.headline?.accuracy_cautions);
+  body.replaceChildren(...[caution, accuracy, headline, grid, viewerCard, sectionsCard, downloadsCard(files), detailsCard(res, inp)]
     .filter(Boolean));
   renderPlots(grid, [{
     label: caseLabel(inp, bullets, id), summary: res, blockLengthMm: inp.block?.length_mm, massG: bullet?.mass_g,
