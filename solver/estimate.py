@@ -27,7 +27,7 @@ import numpy as np
 
 from solver.effects import plan_effects
 from solver.mesh.block import estimate_block_counts, estimate_cell_heights
-from solver.presets import PRESETS, AccuracyPreset
+from solver.presets import PRESETS, AccuracyPreset, accuracy_cautions
 from solver.scene import Scene
 
 # measured on the 2-core project machine (see README "Speed"), gelatin block, full cycle
@@ -252,6 +252,7 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
     t_cap = end_time_cap(scene, t_end)
     info = scene.projectile_info()
     fraction = {"full": 1.0, "half": 0.5, "quarter": 0.25}[effects.model_extent]
+    may_tumble = info.kind != "sphere" and scene.yaw_deg > 0.0
     presets = {}
     for name, preset in PRESETS.items():
         elements, nodes, finest = estimate_elements(scene, name, effects.model_extent, effects.far_field_coarsening)
@@ -274,7 +275,9 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
                          "nodes": int(nodes), "steps": steps, "time_step_s": dt,
                          "element_size_mm": finest * 1e3, "element_update_share": update_share,
                          "predicted_wall_s": fixed + steps * per_step,
-                         "predicted_wall_s_at_end_time_cap": fixed + steps_cap * per_step}
+                         "predicted_wall_s_at_end_time_cap": fixed + steps_cap * per_step,
+                         # what a result at this preset will not be trustworthy for (solver/presets.py)
+                         "cautions": accuracy_cautions(name, may_tumble, before_the_run=True)}
     return {"presets": presets, "chosen": scene.preset, "end_time_ms": t_end * 1e3, "end_time_cap_ms": t_cap * 1e3,
             "effects": effects.as_list(), "threads": threads,
             "cost_model": {"ns_per_element_cycle": ns, **{k: v for k, v in cost.items()}},

@@ -53,10 +53,12 @@ TUMBLE_YAW_DEG = 60.0
 CALIBRATED_PRESET = "standard"
 
 
-def accuracy_cautions(preset: str, tumbled: bool) -> list[dict]:
+def accuracy_cautions(preset: str, tumbled: bool, before_the_run: bool = False) -> list[dict]:
     """What a result at `preset` cannot be trusted for, from the measured studies (README "What accuracy
-    costs", 2026-12-20): a list of {"code", "message"} for the result's headline and page."""
+    costs", 2026-12-20): a list of {"code", "message"} for the result's headline and page. Before the run
+    (the estimate) `tumbled` means the bullet is expected to tumble (a yawed bullet in gel does)."""
     cautions = []
+    tumble = "If the bullet tumbles (a yawed bullet in gel does)," if before_the_run else "The bullet tumbled."
     if preset != CALIBRATED_PRESET:
         deeper = PRESETS[preset].elements_per_diameter > PRESETS[CALIBRATED_PRESET].elements_per_diameter
         cautions.append({"code": "gel_calibrated_at_standard", "message": (
@@ -69,13 +71,13 @@ def accuracy_cautions(preset: str, tumbled: bool) -> list[dict]:
         )})
     if tumbled and preset == "preview":
         cautions.append({"code": "tumble_chaotic_at_preview", "message": (
-            "The bullet tumbled. At preview its exit velocity and neck are chaotic: the 7N6 at 918 m/s exited at "
+            f"{tumble} At preview its exit velocity and neck are chaotic: the 7N6 at 918 m/s exited at "
             "34.7, 70.1 and 111.2 m/s for impact velocities 1e-4 apart. Read trends only, or run an ensemble "
             "(woundsim study accuracy --repeats)."
         )})
     elif tumbled:
         cautions.append({"code": "tumble_not_mesh_converged", "message": (
-            "The bullet tumbled. Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at "
+            f"{tumble} Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at "
             "124-130 m/s at standard and 277 m/s at fine, mostly because the coarser mesh drags the bullet more "
             "before it turns."
         )})

@@ -26,3 +26,17 @@ def test_a_tumbling_bullet_is_flagged_chaotic_at_preview_and_unconverged_elsewhe
     assert codes("standard", True) == ["tumble_not_mesh_converged"]
     assert codes("fine", True) == ["gel_calibrated_at_standard", "tumble_not_mesh_converged"]
     assert all(c["message"] for p in PRESETS for c in accuracy_cautions(p, True))
+
+
+def test_the_estimate_says_the_same_before_the_run():
+    from solver.estimate import estimate_scene
+    from solver.scene import parse_scene
+    yawed = parse_scene({"projectile": {"type": "library", "id": "7n6"}, "impact_velocity_m_s": 918.0,
+                         "yaw_deg": 1.5, "spin": False})
+    presets = estimate_scene(yawed)["presets"]
+    assert [c["code"] for c in presets["standard"]["cautions"]] == ["tumble_not_mesh_converged"]
+    assert presets["standard"]["cautions"][0]["message"].startswith("If the bullet tumbles")
+    assert [c["code"] for c in presets["preview"]["cautions"]] == ["gel_calibrated_at_standard",
+                                                                   "tumble_chaotic_at_preview"]
+    ball = parse_scene({"projectile": {"type": "library", "id": "bb-4.5"}, "impact_velocity_m_s": 179.8})
+    assert estimate_scene(ball)["presets"]["standard"]["cautions"] == []
