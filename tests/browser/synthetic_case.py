@@ -28,6 +28,7 @@ PRESET_SNAPSHOTS = {"preview": 6, "standard": 11, "fine": 21, "reference": 21}
 
 def estimate_scene(scene) -> dict:
     """Element counts ∝ block volume / h³ with the fine zone near the shot line (contract of solver.estimate)."""
+    from solver.presets import accuracy_cautions
     b = scene.block
     info = scene.projectile_info()
     effects = plan_effects(scene)
@@ -40,7 +41,9 @@ def estimate_scene(scene) -> dict:
         elements = int(share * (fine + coarse))
         steps = int(b.length_mm / (0.5 * h) * 12)
         presets[name] = {"elements": elements, "nodes": int(elements * 1.08), "steps": steps,
-                         "predicted_wall_s": round(elements * steps * 1.6e-8 + 4.0, 1), "element_size_mm": h}
+                         "predicted_wall_s": round(elements * steps * 1.6e-8 + 4.0, 1), "element_size_mm": h,
+                         "cautions": accuracy_cautions(name, info.kind != "sphere" and scene.yaw_deg > 0.0,
+                                                       before_the_run=True)}
     return {"presets": presets, "chosen": scene.preset, "effects": effects,
             "cost_model": {"per_element_cycle_s": 1.6e-8, "source": "browser-test stand-in"}}
 

@@ -42,6 +42,12 @@ def test_submit_follow_results_and_compare(page, service, artifacts):
     est = page.text_content("#est-time")
     assert any(u in est for u in ("s", "min", "h")), est
     assert page.text_content("#preset-standard-est").strip() not in ("", "–")
+    # what the chosen preset cannot tell, before the run: at preview the gel is not where it was calibrated
+    assert page.locator("#est-cautions [data-code]").count() == 0          # standard, no yaw: nothing to say
+    page.check("#preset-preview")
+    page.wait_for_selector('#est-cautions [data-code="gel_calibrated_at_standard"]', timeout=20_000)
+    page.check("#preset-standard")
+    page.wait_for_function("() => !document.querySelector('#est-cautions [data-code]')", timeout=20_000)
     assert page.locator("#effects table tbody tr").count() >= 5          # planner's choices, with reasons
     page.screenshot(path=artifacts / "01_new_case.png", full_page=True)
 

@@ -328,6 +328,9 @@ function showEstimate(est, body) {
   document.getElementById("est-elements").textContent = chosen ? fmtInt(chosen.elements) : "–";
   document.getElementById("est-steps").textContent = chosen ? fmtInt(chosen.steps) : "–";
   document.getElementById("est-size").textContent = chosen?.element_size_mm ? `${fmt(chosen.element_size_mm, 2)} mm` : "–";
+  // what a result at the chosen preset will not be trustworthy for (solver/presets.py accuracy_cautions)
+  document.getElementById("est-cautions").replaceChildren(...(chosen?.cautions || []).map((c) =>
+    h("p", { class: "notice caution", "data-code": c.code, style: "margin:.6rem 0 0" }, c.message)));
   const effects = normaliseEffects(est?.effects);
   const extent = effects.find((e) => e.name === "model_extent");
   document.getElementById("est-extent").textContent = extent ? EXTENT_TEXT[extent.value] || String(extent.value) : "–";
