@@ -304,6 +304,7 @@ class CaseRecorder:
         after_contact = h["time"] >= (traj.contact_time if np.isfinite(traj.contact_time) else 0.0)
         speed = np.linalg.norm(velocity, axis=1)
         ke = h["bullet_kinetic_energy"]
+        max_yaw = float(np.nanmax(traj.yaw_deg))
         headline = {
             "exited": traj.exited,
             "depth_of_penetration_mm": None if traj.exited else _r(traj.stopping_depth * 1e3, 1),
@@ -313,9 +314,9 @@ class CaseRecorder:
             "impact_velocity_m_s": scene.impact_velocity_m_s,
             "time_in_gelatin_ms": _r((traj.exit_time if traj.exited else h["time"][-1] - traj.contact_time) * 1e3, 4),
             "neck_length_mm": _r(traj.neck_length * 1e3, 1) if np.isfinite(traj.neck_length) else None,
-            "max_yaw_deg": _r(float(np.nanmax(traj.yaw_deg)), 1),
+            "max_yaw_deg": _r(max_yaw, 1),
             # what this preset's result cannot be trusted for (solver/presets.py, from the measured studies)
-            "accuracy_cautions": accuracy_cautions(scene.preset, bool(np.nanmax(traj.yaw_deg) > TUMBLE_YAW_DEG)),
+            "accuracy_cautions": accuracy_cautions(scene.preset, max_yaw > TUMBLE_YAW_DEG),
             "max_stressed_zone_diameter_mm": _r(float(zone_max.max()) * 1e3 if len(zone_max) else 0.0, 1),
             "energy_deposited_J": _r(float(ke[0] - ke[-1]), 2),
             "eroded_projectile_mass_fraction": _r(float(h["bullet_eroded_mass"][-1] / case.projectile.info.mass), 5),

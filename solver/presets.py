@@ -61,13 +61,13 @@ def accuracy_cautions(preset: str, tumbled: bool, before_the_run: bool = False) 
     tumble = "If the bullet tumbles (a yawed bullet in gel does)," if before_the_run else "The bullet tumbled."
     if preset != CALIBRATED_PRESET:
         deeper = PRESETS[preset].elements_per_diameter > PRESETS[CALIBRATED_PRESET].elements_per_diameter
+        # (the depths quoted were measured at fine and preview; reference has no BB run)
         cautions.append({"code": "gel_calibrated_at_standard", "message": (
-            f"The gelatin's strength is calibrated on the FBI BB shot at the {CALIBRATED_PRESET} preset. On this "
-            f"{'finer' if deeper else 'coarser'} mesh the same BB goes "
-            + ("117.2 mm deep (88.9 mm at standard, FBI 85 ± 10 mm): depths here run deeper than the validated "
-               "setting." if deeper else
-               "69.5 mm deep (88.9 mm at standard, FBI 85 ± 10 mm): depths here run shorter than the validated "
-               "setting.")
+            f"The gelatin's strength is calibrated on the FBI BB shot at the {CALIBRATED_PRESET} preset. On a "
+            + ("finer mesh the same BB goes deeper (117.2 mm at fine, 88.9 mm at standard, FBI 85 ± 10 mm): depths "
+               "here run deeper than the validated setting." if deeper else
+               "coarser mesh the same BB goes shorter (69.5 mm at preview, 88.9 mm at standard, FBI 85 ± 10 mm): "
+               "depths here run shorter than the validated setting.")
         )})
     if tumbled and preset == "preview":
         cautions.append({"code": "tumble_chaotic_at_preview", "message": (
