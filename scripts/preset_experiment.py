@@ -1,0 +1,100 @@
+"""Developer experiment: run a scene with one accuracy preset's mesh and the default gel's constants changed
+in this process only, and print the headline, the cost and the speed at depth.
+
+The mesh and calibration studies of issue #7 (README "What accuracy costs", sessions 15-16) were run with
+this script so that their figures can be re-measured exactly; nothing it changes is written anywhere, and a
+case run through `woundsim run`, the worker or the API always uses solver/presets.py and
+solver/reference/materials.py as they are. Example (the session-16 candidate `standard` with the re-fitted
+gel):
+
+    .venv/bin/python scripts/preset_experiment.py examples/bb_calibration.yaml /tmp/bb --preset standard \\
+        --elements-per-diameter 8 --fine-radius-diameters 1 --growth 1.3 --max-element-mm 8 \\
+        --gel-shear-mpa 2.55 --gel-yield-mpa 0.8 --threads 2
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+DEPTHS_MM = (10, 20, 40, 60, 80, 100, 150, 200, 250)
+HEADLINE = ("exited", "depth_of_penetration_mm", "max_depth_mm", "exit_velocity_m_s", "exit_time_ms",
+            "neck_length_mm", "max_yaw_deg", "max_stressed_zone_diameter_mm", "max_energy_balance_error",
+            "hourglass_to_internal_work", "max_penetration_to_element_size")
+TIMINGS = ("elements", "steps", "time_loop_s", "total_s", "ns_per_element_cycle", "element_update_ratio",
+           "stop_reason", "end_time_ms", "threads")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("scene", help="scene YAML file")
+    ap.add_argument("out", help="output folder of the case")
+    ap.add_argument("--preset", default="standard", help="the preset to change and run (default standard)")
+    ap.add_argument("--elements-per-diameter", type=float, help="gel cells per projectile diameter in the core")
+    ap.add_argument("--fine-radius-diameters", type=float, help="radius of the uniformly fine core [diameters]")
+    ap.add_argument("--growth", type=float, help="transverse growth of the cells outside the core")
+    ap.add_argument("--max-element-mm", type=float, help="largest gel cell [mm]")
+    ap.add_argument("--gel-yield-mpa", type=float, help="flow stress of the default gel [MPa]")
+    ap.add_argument("--gel-shear-mpa", type=float, help="shear modulus of the default gel [MPa]")
+    ap.add_argument("--impact-velocity", type=float, help="impact velocity [m/s] instead of the scene's")
+    ap.add_argument("--threads", type=int, default=2)
+    a = ap.parse_args(argv)
+
+    import yaml
+    from solver import presets
+    from solver.reference import materials
+    from solver.scene import Scene
+
+    changes = {"elements_per_diameter": a.elements_per_diameter, "fine_radius_diameters": a.fine_radius_diameters,
+               "transverse_growth": a.growth,
+               "max_element_size": None if a.max_element_mm is None else a.max_element_mm * 1e-3}
+    presets.PRESETS[a.preset] = dataclasses.replace(presets.PRESETS[a.preset],
+                                                    **{k: v for k, v in changes.items() if v is not None})
+    gel = materials.GELATIN_PRESETS["10pct-4C"]
+    if a.gel_yield_mpa is not None:
+        gel = gel.with_(strength=dataclasses.replace(gel.strength, yield_stress=a.gel_yield_mpa * 1e6))
+    if a.gel_shear_mpa is not None:
+        gel = gel.with_(shear_modulus=a.gel_shear_mpa * 1e6)
+    materials.GELATIN_PRESETS["10pct-4C"] = gel      # builder.py reads the gel from this table
+
+    with open(a.scene) as f:
+        scene_dict = yaml.safe_load(f)
+    scene_dict["preset"] = a.preset
+    if a.impact_velocity is not None:
+        scene_dict["impact_velocity_m_s"] = a.impact_velocity
+    scene = Scene(**scene_dict)
+    print("preset:", presets.PRESETS[a.preset])
+    print(f"gel: G {gel.shear_modulus / 1e6:g} MPa, flow stress {gel.strength.yield_stress / 1e6:g} MPa")
+
+    from solver.run import run_case
+    summary = run_case(scene, a.out, threads=a.threads)
+    print(json.dumps({k: summary["headline"].get(k) for k in HEADLINE}))
+    print(json.dumps({k: summary["timings"].get(k) for k in TIMINGS}))
+    _print_speed_at_depth(Path(a.out) / "result.vtkhdf")
+    return 0
+
+
+def _print_speed_at_depth(result: Path) -> None:
+    import h5py
+    import numpy as np
+    with h5py.File(result) as f:
+        names: list[str] = []
+        f.visit(names.append)
+        found = [n for n in names if n.endswith("bullet_front_z")]
+        if not found:
+            print("no projectile history in", result)
+            return
+        group = f[found[0].rsplit("/", 1)[0]]
+        front = group["bullet_front_z"][:]
+        speed = np.linalg.norm(np.stack([group[k][:] for k in ("bullet_vx", "bullet_vy", "bullet_vz")]), axis=0)
+    pairs = [(mm, speed[i]) for mm in DEPTHS_MM if (i := int(np.searchsorted(front, mm * 1e-3))) < len(front)]
+    print("speed at depth [mm: m/s]", " ".join(f"{mm}: {v:.1f}" for mm, v in pairs))
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
