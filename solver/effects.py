@@ -57,6 +57,12 @@ def softest_yield(material_names) -> tuple[float, str]:
     return best
 
 
+def expects_tumble(scene: Scene) -> bool:
+    """A bullet (not a sphere) that enters yawed tumbles in gel: the overturning moment grows with the yaw
+    (the 7N6 at 918 m/s with 1.5° turns after about 10 cm). With no yaw a symmetric model cannot tumble."""
+    return scene.yaw_deg > 0.0 and scene.projectile_info().kind != "sphere"
+
+
 def plan_effects(scene: Scene) -> Effects:
     info = scene.projectile_info()
     v = scene.impact_velocity_m_s
@@ -134,7 +140,7 @@ def plan_effects(scene: Scene) -> Effects:
     friction = decide("friction", scene.friction_coefficient > 0.0,
                       f"Coulomb friction μ = {scene.friction_coefficient:g} requested" if scene.friction_coefficient > 0
                       else "frictionless contact (μ = 0)")
-    if scene.yaw_deg > 0.0 and info.kind != "sphere":
+    if expects_tumble(scene):
         # measured (session 10): the yawed 7N6 at 918 m/s tumbles and drifts 50-70 mm off the shot line
         # into the coarsened columns; its standard run exits at 114.2 m/s there against 135.8 m/s on the
         # tensor mesh (neck 94.8 vs 92.6 mm), far outside the 3 % a reduction may cost

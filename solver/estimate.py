@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from solver.effects import plan_effects
+from solver.effects import expects_tumble, plan_effects
 from solver.mesh.block import estimate_block_counts, estimate_cell_heights
 from solver.presets import PRESETS, AccuracyPreset, accuracy_cautions
 from solver.scene import Scene
@@ -252,7 +252,7 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
     t_cap = end_time_cap(scene, t_end)
     info = scene.projectile_info()
     fraction = {"full": 1.0, "half": 0.5, "quarter": 0.25}[effects.model_extent]
-    may_tumble = info.kind != "sphere" and scene.yaw_deg > 0.0
+    may_tumble = expects_tumble(scene)
     presets = {}
     for name, preset in PRESETS.items():
         elements, nodes, finest = estimate_elements(scene, name, effects.model_extent, effects.far_field_coarsening)

@@ -28,6 +28,7 @@ PRESET_SNAPSHOTS = {"preview": 6, "standard": 11, "fine": 21, "reference": 21}
 
 def estimate_scene(scene) -> dict:
     """Element counts ∝ block volume / h³ with the fine zone near the shot line (contract of solver.estimate)."""
+    from solver.effects import expects_tumble
     from solver.presets import accuracy_cautions
     b = scene.block
     info = scene.projectile_info()
@@ -42,7 +43,7 @@ def estimate_scene(scene) -> dict:
         steps = int(b.length_mm / (0.5 * h) * 12)
         presets[name] = {"elements": elements, "nodes": int(elements * 1.08), "steps": steps,
                          "predicted_wall_s": round(elements * steps * 1.6e-8 + 4.0, 1), "element_size_mm": h,
-                         "cautions": accuracy_cautions(name, info.kind != "sphere" and scene.yaw_deg > 0.0,
+                         "cautions": accuracy_cautions(name, expects_tumble(scene),
                                                        before_the_run=True)}
     return {"presets": presets, "chosen": scene.preset, "effects": effects,
             "cost_model": {"per_element_cycle_s": 1.6e-8, "source": "browser-test stand-in"}}
