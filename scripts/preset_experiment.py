@@ -92,6 +92,7 @@ def _print_speed_at_depth(result: Path) -> None:
         group = f[found[0].rsplit("/", 1)[0]]
         front = group["bullet_front_z"][:]
         speed = np.linalg.norm(np.stack([group[k][:] for k in ("bullet_vx", "bullet_vy", "bullet_vz")]), axis=0)
+    # (the first sample past each depth; a ball that rebounds has no monotonic front, read its speeds as rough)
     pairs = [(mm, speed[i]) for mm in DEPTHS_MM if (i := int(np.searchsorted(front, mm * 1e-3))) < len(front)]
     print("speed at depth [mm: m/s]", " ".join(f"{mm}: {v:.1f}" for mm, v in pairs))
 
