@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
-from solver.mesh.block import PROTECTED_RADII
+from solver.mesh.block import PROTECTED_DIAMETERS, PROTECTED_RADII
 from solver.reference.materials import JohnsonCook, J2LinearHardening, LIBRARY as MATERIALS
 from solver.scene import Scene
 
@@ -150,7 +150,8 @@ def plan_effects(scene: Scene) -> Effects:
                             "the fine z spacing")
     else:
         coarsening = decide("far_field_coarsening", True,
-                            f"cells more than {PROTECTED_RADII:g} fine-zone radii from the shot line are made "
+                            f"cells farther from the shot line than {PROTECTED_RADII:g} fine-zone radii and "
+                            f"{PROTECTED_DIAMETERS:g} projectile diameters are made "
                             "2-8x longer along the shot line (up to their width), their extra nodes tied to the "
                             "longer neighbours: fewer elements; the fine zone and the stressed zone's edge keep "
                             "the fine mesh, and a bullet that drifts out there meets cells of their width")
@@ -164,7 +165,9 @@ def plan_effects(scene: Scene) -> Effects:
     # in every measurement and off for the full model. All those pairs have rigid projectiles; the deforming
     # V-MAX (validation case v-max-918, preview, quarter) subcycled by default stopped at 158.5 mm with a
     # frontal area of 15.0x against 146.3 mm and 3.86x plain (session 10; target < 150 mm): off for
-    # deformable projectiles until that is understood
+    # deformable projectiles until that is understood. Session 17 (calibrated gel, level-0 zone 6 projectile
+    # radii): quarter 7N6 -1.3 / +0.0 %, quarter BB +1.1 / +0.0 %, half 7N6 -0.1 / +1.6 %, for 0.70-0.87 of the
+    # element updates on these small blocks; the full-model BB -0.4 / +1.4 % (one measurement: still off)
     if not rigid:
         subcycling = decide("time_subcycling", False,
                             "deformable projectile: subcycled, the V-MAX at 918 m/s (quarter model) stopped at "
@@ -173,14 +176,14 @@ def plan_effects(scene: Scene) -> Effects:
     elif extent in ("quarter", "half"):
         subcycling = decide("time_subcycling", True,
                             f"{extent} model: cells away from the bullet are updated every 2nd or 4th step "
-                            "(nodal partition, Belytschko et al. 1979): 0.45-0.8 of the element updates; measured "
-                            "on quarter and half models within 1.2 % of the plain run's exit velocity and "
+                            "(nodal partition, Belytschko et al. 1979): 0.45-0.9 of the element updates; measured "
+                            "on quarter and half models within 1.6 % of the plain run's exit velocity and "
                             "stressed zone")
     else:
         subcycling = decide("time_subcycling", False,
                             "full model: updating the cells away from the bullet every 2nd or 4th step moved a "
                             "full-model BB's exit velocity by -3.7 % (and by -1.9 % after a round-off-level change), "
                             "not shown to stay within the 3 % a reduction may cost (quarter and half models: within "
-                            "1.2 %); force it on for a faster look")
+                            "1.6 %); force it on for a faster look")
     return Effects(extent, bool(rigid), bool(shock), bool(thermal), bool(rate), bool(friction), bool(spin), decisions,
                    bool(coarsening), bool(subcycling))

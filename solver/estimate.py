@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from solver.effects import expects_tumble, plan_effects
-from solver.mesh.block import estimate_block_counts, estimate_cell_heights
+from solver.mesh.block import PROTECTED_DIAMETERS, PROTECTED_RADII, estimate_block_counts, estimate_cell_heights
 from solver.presets import PRESETS, AccuracyPreset, accuracy_cautions
 from solver.scene import Scene
 
@@ -49,10 +49,13 @@ STEEL_WAVE_SPEED = 5900.0                 # dilatational wave speed of steel, sq
 def gel_mesh_parameters(scene: Scene, preset: AccuracyPreset) -> dict:
     """graded_block arguments of the scene's gelatin block at a preset (SI)."""
     d = scene.projectile_info().diameter
+    fine_radius = preset.fine_radius_diameters * d
+    # far-field coarsening spares the stressed zone's edge (solver/mesh/block.py PROTECTED_DIAMETERS)
     return dict(length=scene.block.length_mm * 1e-3, width=scene.block.width_mm * 1e-3,
                 height=scene.block.height_mm * 1e-3, fine_size=d / preset.elements_per_diameter,
-                fine_radius=preset.fine_radius_diameters * d, growth=preset.transverse_growth,
-                max_size=preset.max_element_size, depth_growth=preset.depth_growth)
+                fine_radius=fine_radius, growth=preset.transverse_growth,
+                max_size=preset.max_element_size, depth_growth=preset.depth_growth,
+                protected_radius=max(PROTECTED_RADII * fine_radius, PROTECTED_DIAMETERS * d))
 
 
 def estimate_elements(scene: Scene, preset_name: str, symmetry: str,
@@ -204,7 +207,7 @@ SUBCYCLED_UPDATE_COST = 1.45
 
 # Time subcycling's level rule (solver/kernels/subcycle.py MAX_LEVEL, LEVEL_MARGIN, ZONE_RADII;
 # repeated here so the API need not import numba; tests/unit/test_estimate.py holds them equal)
-SUBCYCLE_MAX_LEVEL, SUBCYCLE_LEVEL_MARGIN, SUBCYCLE_ZONE_RADII = 2, 1.25, 4.0
+SUBCYCLE_MAX_LEVEL, SUBCYCLE_LEVEL_MARGIN, SUBCYCLE_ZONE_RADII = 2, 1.25, 6.0
 
 
 def subcycled_update_share(scene: Scene, preset_name: str, symmetry: str, far_field_coarsening: bool,

@@ -33,15 +33,15 @@ class AccuracyPreset:
 PRESETS: dict[str, AccuracyPreset] = {p.name: p for p in (
     AccuracyPreset("preview", 3.0, 2.5, 1.25, 8e-3, 1.0, 2, 0.9, 6, 1e-6,
                    "coarse look within seconds: trends only"),
-    AccuracyPreset("standard", 5.0, 3.0, 1.15, 6e-3, 1.0, 3, 0.9, 11, 1e-6,
-                   "default, minutes on a lab machine; the gel's strength is calibrated on the FBI BB shot at "
-                   "this preset (88.9 mm, FBI 85 +- 10 mm). Not mesh-converged: the same BB goes 117.2 mm at fine, "
-                   "and a tumbling 7N6 at 918 m/s exits at 124-137 m/s here against 277 m/s at fine (2026-12-20)"),
-    AccuracyPreset("fine", 8.0, 3.5, 1.12, 4e-3, 1.0, 4, 0.9, 21, 0.5e-6,
-                   "a finer mesh (4-5x the elements and 5-6x the time of standard) for convergence checks; "
-                   "the gel's strength is calibrated at standard, so fine results are not the validated setting: "
-                   "the FBI BB calibration shot goes 117.2 mm here against 88.9 mm at standard (FBI 85 +- 10 mm)"),
-    AccuracyPreset("reference", 12.0, 4.0, 1.10, 3e-3, 1.0, 6, 0.8, 21, 0.25e-6,
+    AccuracyPreset("standard", 8.0, 1.0, 1.3, 8e-3, 1.0, 3, 0.9, 11, 1e-6,
+                   "default, minutes on a lab machine: the shot line resolved with 8 cells per diameter within one "
+                   "diameter, then cells growing 1.3x; the gel's strength is calibrated on the FBI BB shot at this "
+                   "preset (84.5 mm, FBI 85 +- 10 mm) and the same BB goes 87.2 mm at fine (3.1 % deeper, 2026-12-20)"),
+    AccuracyPreset("fine", 12.0, 1.0, 1.25, 6e-3, 1.0, 4, 0.9, 21, 0.5e-6,
+                   "a finer mesh (about 3x the elements and 4x the time of standard) for convergence checks: "
+                   "12 cells per diameter within one diameter; the FBI BB calibration shot goes 87.2 mm here "
+                   "against 84.5 mm at standard"),
+    AccuracyPreset("reference", 16.0, 1.5, 1.2, 4e-3, 1.0, 6, 0.8, 21, 0.25e-6,
                    "convergence reference; expensive"),
 )}
 
@@ -64,21 +64,21 @@ def accuracy_cautions(preset: str, tumbled: bool, before_the_run: bool = False) 
         # (the depths quoted were measured at fine and preview; reference has no BB run)
         cautions.append({"code": "gel_calibrated_at_standard", "message": (
             f"The gelatin's strength is calibrated on the FBI BB shot at the {CALIBRATED_PRESET} preset. On a "
-            + ("finer mesh the same BB goes deeper (117.2 mm at fine, 88.9 mm at standard, FBI 85 ± 10 mm): depths "
-               "here run deeper than the validated setting." if deeper else
-               "coarser mesh the same BB goes shorter (69.5 mm at preview, 88.9 mm at standard, FBI 85 ± 10 mm): "
-               "depths here run shorter than the validated setting.")
+            + ("finer mesh the same BB goes a little deeper (87.2 mm at fine, 84.5 mm at standard, FBI 85 ± 10 mm): "
+               "depths here differ from the validated setting by a few per cent." if deeper else
+               "coarser mesh the same BB goes shorter (53.3 mm at preview, 84.5 mm at standard, FBI 85 ± 10 mm): "
+               "depths here run well short of the validated setting.")
         )})
     if tumbled and preset == "preview":
         cautions.append({"code": "tumble_chaotic_at_preview", "message": (
             f"{tumble} At preview its exit velocity and neck are chaotic: the 7N6 at 918 m/s exited at "
-            "34.7, 70.1 and 111.2 m/s for impact velocities 1e-4 apart. Read trends only, or run an ensemble "
-            "(woundsim study accuracy --repeats)."
+            "34.7, 70.1 and 111.2 m/s for impact velocities 1e-4 apart (with the earlier gel fit; 46.0 m/s in one "
+            "run with the calibrated gel). Read trends only, or run an ensemble (woundsim study accuracy --repeats)."
         )})
     elif tumbled:
         cautions.append({"code": "tumble_not_mesh_converged", "message": (
-            f"{tumble} Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at "
-            "124-130 m/s at standard and 277 m/s at fine, mostly because the coarser mesh drags the bullet more "
-            "before it turns."
+            f"{tumble} Its exit velocity and neck are not shown to be mesh-converged: the 7N6 at 918 m/s exits "
+            "at 229.1 m/s at standard, and with the earlier gel fit the same core mesh exited at 236.6 m/s against "
+            "280 m/s on a finer one; when it turns, and so how fast it leaves, follows the mesh."
         )})
     return cautions

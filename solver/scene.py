@@ -135,7 +135,7 @@ class Scene(_Strict):
     stressed_zone_threshold_mpa: float = Field(default=0.22, gt=0.0, le=1000.0,
                                                description="von Mises stress bounding the stressed zone [MPa]; "
                                                            "default 0.22 MPa = the published gelatin card's yield "
-                                                           "(onset of flow; the calibrated model flows at 0.5 MPa)")
+                                                           "(onset of flow; the calibrated model flows at 0.8 MPa)")
     friction_coefficient: float = Field(default=0.0, ge=0.0, le=1.0,
                                         description="Coulomb friction projectile–gelatin, 0–1")
     effects: dict[Literal[EFFECT_NAMES], bool | str] = Field(  # type: ignore[valid-type]

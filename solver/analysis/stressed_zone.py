@@ -26,7 +26,7 @@ Because the gelatin model is (nearly) perfectly plastic, the return mapping hold
 in every yielding element, so a strict "> sigma_0" test would flip on round-off; the default is therefore
 0.9 sigma_0 = 0.198 MPa with ">=". Pass the case's own yield (times 0.9) when the gelatin card differs.
 The scene's default threshold stays at the card's 0.22 MPa also for the default gelatin, whose flow
-stress is calibrated to 0.5 MPa on the BB shot (solver/reference/materials.py): the zone then marks
+stress is calibrated to 0.8 MPa on the BB shot (solver/reference/materials.py): the zone then marks
 where the published card says the gel starts to yield, which keeps the seed paper's comparison.
 """
 from __future__ import annotations

@@ -55,7 +55,13 @@ from solver.materials import params as P
 
 MAX_LEVEL = 2            # levels 0, 1, 2: 1, 2 or 4 fine steps per update (3 measured: more steps, 0.62-0.80 of the updates against 0.53-0.74)
 LEVEL_MARGIN = 1.25      # an element takes level k only if its step is this much above 2^k min(dt)
-ZONE_RADII = 4.0         # nodes within this many projectile radii of its bounding box stay at level 0
+# nodes within this many projectile radii of its bounding box stay at level 0. 4 until session 16; with
+# the calibrated gel (G 2.55 MPa, flow stress 0.8 MPa) the short-block hard case (7N6 918 m/s, 25 mm
+# block) subcycled with 4 put a tip node 0.24-0.29 of a cell inside an intact axis cell (gate 0.2; plain
+# 0.08-0.09) at three impact speeds 0.5 m/s apart: the gel just ahead of the zone, stepped coarsely while
+# the precursor wave crossed it, met the tip in a different state. With 6 (and 8) the same three runs
+# give the plain run's 0.081-0.090 (session 17)
+ZONE_RADII = 6.0
 
 # slots of the subcycling state vector (float64); SUB_ELAPSED + k: time since the start of the
 # current period of level k

@@ -30,12 +30,22 @@ _MAX_GROWING_CELLS = 100_000
 # the block's length) whose larger transverse size is at least m times the z size takes cells of
 # m z cells (m = 2, 4, 8; never above max_size), so the graded region's flat 8 x 8 x 1.9 mm
 # cells become 8 x 8 x 7.5 mm ones. Columns nearer the shot line than PROTECTED_RADII fine radii
-# keep the fine z spacing: the stressed zone's edge (13-27 mm from the line in the 7N6 and
-# V-MAX runs) and everything the projectile touches stay on the fine mesh. Where columns of
+# (or the caller's protected_radius: solver/estimate.py gel_mesh_parameters widens it to
+# PROTECTED_DIAMETERS projectile diameters for the narrow cores of standard and fine) keep the
+# fine z spacing: the stressed zone's edge (13-27 mm from the line in the 7N6 and V-MAX runs)
+# and everything the projectile touches stay on the fine mesh. Where columns of
 # different levels meet, the finer column's extra nodes hang on the coarser column's vertical
 # edges and are tied to them (NodeTies; solver/kernels/ties.py).
 Z_LEVELS = (1, 2, 4, 8)
 PROTECTED_RADII = 1.5
+# Callers that know the projectile (solver/estimate.py gel_mesh_parameters) also keep the fine z
+# spacing within PROTECTED_DIAMETERS projectile diameters of the shot line, where that is wider:
+# the stressed zone's edge at 0.9 x the gel's flow stress lies 26-28 mm (4.8-5.1 d) from the line
+# for the 7N6 at 918 m/s (preview, 40 mm block, tests/physics/test_effect_reductions.py
+# far-field-7n6). Protected to 1.5 fine radii (20 mm) its zone came out 55.9 against 51.8 mm on
+# the tensor mesh (+7.9 %), to 27 mm 52.2 mm (+0.8 %, session 17). Without it the narrow cores of
+# standard and fine (1 d) would coarsen from 1.5 d on.
+PROTECTED_DIAMETERS = 5.0
 
 
 # --------------------------------------------------------------------------- 1-D spacing
@@ -192,6 +202,7 @@ def estimate_block_counts(
     depth_fine_length: float | None = None,
     symmetry: str = "full",
     far_field_coarsening: bool = False,
+    protected_radius: float | None = None,
 ) -> tuple[int, int, float]:
     """``(n_elements, n_nodes, min_size)`` of :func:`graded_block` without building it.
 
@@ -212,7 +223,7 @@ def estimate_block_counts(
     if far_field_coarsening and cells[0] * cells[1] <= 4_000_000:
         nz = cells[2]
         xs, ys = _model_xy(runs[0], runs[1], width, height, symmetry)
-        levels = column_z_levels(xs, ys, fine_size, fine_radius, max_size)
+        levels = column_z_levels(xs, ys, fine_size, fine_radius, max_size, protected_radius)
         line_min, _ = _line_levels(levels)
         n_elements = int(sum(int(np.count_nonzero(levels == m)) * math.ceil(nz / m) for m in Z_LEVELS))
         n_nodes = int(sum(int(np.count_nonzero(line_min == m)) * (math.ceil(nz / m) + 1) for m in Z_LEVELS))
@@ -222,7 +233,8 @@ def estimate_block_counts(
 def estimate_cell_heights(length: float, width: float, height: float, fine_size: float, fine_radius: float,
                           growth: float = 1.15, max_size: float | None = None, depth_growth: float = 1.0,
                           depth_fine_length: float | None = None, symmetry: str = "full",
-                          far_field_coarsening: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                          far_field_coarsening: bool = False,
+                          protected_radius: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(heights, counts, reach)`` of the cells of :func:`graded_block`, in groups, without
     building the mesh (for the cost model's subcycling share, solver/estimate.py): each group's
     smallest edge (a brick's time-step length, volume over largest face), its number of cells, and
@@ -234,7 +246,7 @@ def estimate_cell_heights(length: float, width: float, height: float, fine_size:
     reach = np.maximum.outer(_interval_distance(xs), _interval_distance(ys)).ravel()
     nz = sum(n for _, n in z_runs)
     if far_field_coarsening:
-        levels = column_z_levels(xs, ys, fine_size, fine_radius, max_size).ravel()
+        levels = column_z_levels(xs, ys, fine_size, fine_radius, max_size, protected_radius).ravel()
         return (np.minimum(transverse, levels * fine_size), np.array([math.ceil(nz / m) for m in levels]),
                 reach)
     z_sizes = np.array([size for size, _ in z_runs])
@@ -258,12 +270,14 @@ def _line_levels(levels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def column_z_levels(xs: np.ndarray, ys: np.ndarray, z_size: float, fine_radius: float,
-                    max_size: float | None) -> np.ndarray:
+                    max_size: float | None, protected_radius: float | None = None) -> np.ndarray:
     """(ncx, ncy) z coarsening level of each column of cells (see Z_LEVELS, PROTECTED_RADII).
 
     A column takes the largest level m with m * z_size <= its larger transverse size and
-    <= max_size; columns whose nearest point is within PROTECTED_RADII * fine_radius of the
-    shot line (x = y = 0) keep level 1."""
+    <= max_size; columns whose nearest point is within ``protected_radius`` (default
+    PROTECTED_RADII * fine_radius) of the shot line (x = y = 0) keep level 1."""
+    if protected_radius is None:
+        protected_radius = PROTECTED_RADII * fine_radius
     dx, dy = np.diff(xs), np.diff(ys)
 
     transverse = np.maximum.outer(dx, dy)
@@ -273,7 +287,7 @@ def column_z_levels(xs: np.ndarray, ys: np.ndarray, z_size: float, fine_radius: 
         fits = (m * z_size <= transverse * (1 + _EDGE_TOL)) & (m * z_size <= cap * (1 + _EDGE_TOL))
         levels[fits] = m
     distance = np.hypot.outer(_interval_distance(xs), _interval_distance(ys))
-    levels[distance < PROTECTED_RADII * fine_radius * (1 - _EDGE_TOL)] = 1
+    levels[distance < protected_radius * (1 - _EDGE_TOL)] = 1
     return levels
 
 
@@ -290,6 +304,7 @@ def graded_block(
     symmetry: str = "full",
     region: str = "gelatin",
     far_field_coarsening: bool = False,
+    protected_radius: float | None = None,
 ) -> HexMesh:
     """Gelatin block, fine around the shot line and graded towards the sides.
 
@@ -305,7 +320,8 @@ def graded_block(
 
     ``far_field_coarsening``: columns far from the shot line take coarser z cells (see
     Z_LEVELS); the mesh then carries the ties of its hanging nodes (``mesh.ties``) and ``grid``
-    holds the fine grid lines (a coarsened column uses every m-th z line).
+    holds the fine grid lines (a coarsened column uses every m-th z line); columns nearer the
+    shot line than ``protected_radius`` (default PROTECTED_RADII * fine_radius) keep them.
     """
     x_runs, y_runs, z_runs, xs, ys = _model_axes(length, width, height, fine_size, fine_radius, growth, max_size,
                                                  depth_growth, depth_fine_length, symmetry)
@@ -314,7 +330,7 @@ def graded_block(
 
     levels = None
     if far_field_coarsening:
-        levels = column_z_levels(xs, ys, fine_size, fine_radius, max_size)
+        levels = column_z_levels(xs, ys, fine_size, fine_radius, max_size, protected_radius)
     if levels is not None and (levels > 1).any():
         mesh, sets = _z_coarsened_mesh(xs, ys, zs, levels, region)
     else:

@@ -290,23 +290,35 @@ GELATIN_10PCT_4C_CARD = Material(
              "eos": "derived from the polynomial card (physics_reference §1b)"},
 )
 
-# The default gelatin: the card above with its flow stress calibrated on the FBI BB shot (issue
-# #3: "if the published gelatin constants miss it, calibrate the gelatin model on this shot").
-# With the card's 0.22 MPa the 4.5 mm BB at 179.8 m/s went ~100 mm deep at the standard preset
-# (94.5 mm and still moving at 23 m/s at 1.5 ms), past the 85 ± 10 mm of the protocol: the
-# quasi-static yield misses the gel's rate-hardened strength at 10^3-10^4 /s, which sets the
-# Poncelet strength term that stops a slow BB (R ≈ 1.95 MPa, physics_reference §1d). Raising the
-# yield to 0.5 MPa (one parameter, all else the card) gave 84.6 mm at `standard`; the check at
-# 150 / 210 m/s is the `bb-velocity-trend` case. Measured values: the issue #3 note and README.
+# The default gelatin: the card above with its shear modulus and flow stress calibrated on the FBI
+# BB shot (issue #3: "if the published gelatin constants miss it, calibrate the gelatin model on
+# this shot"). With the card's 0.22 MPa the 4.5 mm BB at 179.8 m/s goes past the 85 ± 10 mm of the
+# protocol: the quasi-static card misses the gel's rate-hardened response at 10^3-10^4 /s, which
+# sets the Poncelet strength term that stops a slow BB (R ≈ 1.95 MPa, physics_reference §1d).
+# History: sessions 3-15 raised only the yield, to 0.5 MPa (84.6-88.9 mm at the old `standard`,
+# d/5 cells within 3 d), but that mesh was not converged (the same gel went 117.7 mm at d/8 and
+# 123.9 mm at d/12 within 1 d): the fit held the coarse mesh's extra drag. Re-fitted in session 16
+# on the resolved `standard` (d/8 within 1 d, solver/presets.py): with the card's G the flow
+# stress alone moved the depth by only ~-25 mm per e-fold and failed the hourglass gate (HG /
+# internal work 0.10) before reaching the FBI band (1.9 MPa: 87.0 mm, 0.187); G raised 3x with
+# 0.8 MPa gives 84.7 mm (HG 0.060) at standard and 86.8 mm at fine (d/12); as landed in session 17
+# (far field kept fine within 5 d, level-0 subcycling zone 6 radii) 84.5 mm and 87.2 mm. A stiffer
+# gel at ballistic rates goes the way Cronin 2011 reports (strength and stiffness rise with strain
+# rate, physics_reference §1c), but the factor 3 is fitted, not measured: the paper's moduli were not
+# retrieved. Measured values:
+# README "The gelatin model and its calibration"; the check at 150 / 210 m/s is `bb-velocity-trend`.
 GELATIN_10PCT_4C = GELATIN_10PCT_4C_CARD.with_(
     name="gelatin-10pct-4C",
-    description="10 % ballistic gelatin at 4 °C: Zochowski 2019 card, flow stress calibrated on the FBI BB shot",
+    description="10 % ballistic gelatin at 4 °C: Zochowski 2019 card, shear modulus and flow stress calibrated "
+                "on the FBI BB shot",
+    shear_modulus=2.55e6,                 # [D] calibrated: 3 x the card's 0.85 MPa (fitted, see above)
     strength=J2LinearHardening(
-        yield_stress=0.5e6,               # [D] calibrated: BB 179.8 m/s -> 84.6 mm (standard preset)
+        yield_stress=0.8e6,               # [D] calibrated: BB 179.8 m/s -> 84.5 mm (standard preset)
         hardening_modulus=0.001e6,        # [C] Zochowski 2019, EH (§1c)
     ),
     sources={"card": "Zochowski 2019, 12th Eur. LS-DYNA Conf. (MaterialMap)",
              "eos": "derived from the polynomial card (physics_reference §1b)",
+             "shear_modulus": "calibrated on the FBI 4.5 mm BB shot (solver/verify/validation.py bb-calibration)",
              "yield": "calibrated on the FBI 4.5 mm BB shot (solver/verify/validation.py bb-calibration)"},
 )
 

@@ -45,7 +45,10 @@ def main() -> None:
         scene = parse_scene(json.loads(args.scene))
     case = build_case(scene)
     m = case.model
-    sim = Simulation(m, contact=case.contact, rigid=case.rigid)
+    # the same simulation run_case builds (solver/run.py): shedding and the planner's subcycling
+    sim = Simulation(m, contact=case.contact, rigid=case.rigid,
+                     shedding_elements=case.projectile_element_ids if case.rigid is None else None,
+                     subcycling=case.effects.time_subcycling)
     sim.start()
     faces = case.contact.faces
     faces_of = defaultdict(list)

@@ -24,12 +24,13 @@ preview preset, 1 numba thread, no result files) and their headlines are compare
 * effects that matter and are kept: the shock EOS at the calibration speed, the deformable
   V-MAX (it mushrooms), and the yaw of a yawed shot (a forced quarter model cannot rotate).
 
-The stressed zone of the fast shots is taken at 0.45 MPa (0.9 x the calibrated gel flow stress,
+The stressed zone of the fast shots is taken at 0.72 MPa (0.9 x the calibrated gel flow stress of 0.8 MPa;
+0.45 MPa with the 0.5 MPa of sessions 3-16,
 the onset of plastic flow, solver/analysis/stressed_zone.py) instead of the scene default
 0.22 MPa: on these small preview blocks the 0.22 MPa zone runs into the coarse elements near the
 sides (up to 8 mm, so its diameter moves in 16 mm steps) and, after exit, out to the block's
 sides, where it says more about the block than about the shot (7N6 quarter vs full: 77.8 vs
-82.1 mm). The 20 m/s BB keeps the default 0.22 MPa: its 0.45 MPa zone is the plastic zone around
+82.1 mm). The 20 m/s BB keeps the default 0.22 MPa: its 0.45 MPa zone (old gel) is the plastic zone around
 a 4 mm dimple, three fine elements across, and (with the centroid measure used before session 6)
 its maximum flipped by one element ring (8.5 vs
 9.5 mm for linear vs shock EOS, with identical zone histories up to 165 us), while its 0.22 MPa
@@ -49,9 +50,12 @@ from pathlib import Path
 
 import pytest
 
+from solver.reference.materials import GELATIN_10PCT_4C
+
 REL_TOL = 0.03                  # the 3 %
 QUARTER_MAX_WORK_RATIO = 0.3    # the cost target for the quarter model (elements x steps)
-ZONE_THRESHOLD_MPA = 0.45       # 0.9 x the calibrated gel flow stress (see the module docstring)
+# 0.9 x the calibrated gel flow stress (see the module docstring): 0.72 MPa
+ZONE_THRESHOLD_MPA = round(0.9 * GELATIN_10PCT_4C.strength.yield_stress / 1e6, 6)
 SCENE_DEFAULT_ZONE_MPA = 0.22   # the scene's default threshold (the published card's yield)
 NO_FILES = {"vtkhdf": False, "vtp": False, "plots": False}
 
@@ -124,12 +128,15 @@ BY_NAME = {p.name: p for p in PAIRS}
 # the far field coarsened (the planner's default; the far-field pairs compare it with the tensor mesh).
 KNOWN_MISSES: dict[tuple[str, str], str] = {
     ("quarter-7n6", "max_stressed_zone_diameter_mm"):
-        "measured 41.6 mm quarter vs 43.9 mm full (-5.2 %; exit 848.8 vs 839.3 m/s, +1.1 %) with the far field "
+        "measured 52.2 mm quarter vs 58.5 mm full (-10.8 %; exit 849.2 vs 839.8 m/s, +1.1 %) with the calibrated gel "
+        "of session 16 (zone at 0.72 MPa) and the far field protected to 5 diameters (session 17; quarter model on "
+        "the tensor mesh 51.8 mm); before: 41.6 mm quarter vs 43.9 mm full (-5.2 %; exit 848.8 vs 839.3 m/s, +1.1 %) with the far field "
         "coarsened (session 10; 42.2 vs 43.6, -3.2 %, on the tensor mesh): the iso-surface zone (with the old "
         "hourglass control too: 42.2 vs 43.7, -3.4 %); the largest-centroid measure gave -2.3 %; the full model's "
         "bullet does not stay on the axis after exit",
     ("rigid-bb", "exit_velocity_m_s"):
-        "measured 80.1 m/s rigid vs 84.4 m/s deformable (-5.1 %, session 13; 84.3 and -5.0 % in session 10) with "
+        "measured 71.9 m/s rigid vs 75.5 m/s deformable (-4.8 %) with the calibrated gel of session 16 (session 17); "
+        "before: 80.1 m/s rigid vs 84.4 m/s deformable (-5.1 %, session 13; 84.3 and -5.0 % in session 10) with "
         "the far field coarsened (session 10; "
         "79.0 vs 83.3, -5.2 %, on the tensor mesh; -2.1 % with the viscous-only gel hourglass "
         "control of session 5): the rigid BB's exit velocity follows the gel's hourglass viscosity (viscous only: "
@@ -140,10 +147,12 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "one (whole body, at exit; bullet kinetic energy 1.187 vs 1.318 J), the rigid pairs resolving each "
         "penetration on the gel node alone where the deformable ones share it with the ball's surface nodes",
     ("rigid-bb", "max_stressed_zone_diameter_mm"):
-        "measured 26.0 mm rigid vs 24.8 mm deformable (+4.8 %, sessions 12 and 13; 24.9 and +4.4 % in session 10): "
+        "measured 27.0 mm rigid vs 25.8 mm deformable (+4.7 %, calibrated gel, zone at 0.72 MPa, session 17); "
+        "before: 26.0 mm rigid vs 24.8 mm deformable (+4.8 %, sessions 12 and 13; 24.9 and +4.4 % in session 10): "
         "see the exit velocity of this pair",
     ("linear-eos-bb-20", "max_stressed_zone_diameter_mm"):
-        "measured 10.7 mm linear EOS vs 10.3 mm shock EOS (+3.9 %, session 13; 10.6 vs 10.3, +2.9 %, a pass, in "
+        "measured 15.5 mm linear EOS vs 16.3 mm shock EOS (-4.9 %, calibrated gel of session 16, session 17; depth "
+        "4.0 vs 3.9 mm); before: 10.7 mm linear EOS vs 10.3 mm shock EOS (+3.9 %, session 13; 10.6 vs 10.3, +2.9 %, a pass, in "
         "session 12): the same physics, the kernels rebuilt after an edit of the subcycled path (solver/kernels/"
         "subcycle.py snapshots), so the fast-math code of the plain path rounds differently; 0.4 mm is a quarter of "
         "the 1.5 mm preview cell, and this crawling 20 m/s ball's zone edge follows round-off by that much (the full-"
@@ -154,15 +163,13 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
 # results depended on whether the process had compiled the kernels or loaded them from numba's cache
 # (round-off, solver/kernels/warmup.py); every run now executes cached code and stops at 5.6 mm, as
 # the shock-EOS run does (depth +0.0 %, a pass).
-COST_MISSES: dict[str, str] = {
-    "linear-eos-bb-20":
-        "measured 940 vs 936 steps (element updates 1.004; time loop 1.0 vs 1.1 s, session 13; 942 and 1.006 in "
-        "session 12): the linear-EOS ball "
-        "crawls 6 steps longer before it falls below the 5 m/s stop speed; the EOS saves only per-update "
-        "work (wall time, printed, not asserted)",
-}
+COST_MISSES: dict[str, str] = {}
+# (the linear-EOS BB at 20 m/s crawled 6 steps longer than the shock-EOS one, 940 vs 936 steps, a strict
+# miss in sessions 12-16; with the calibrated gel of session 16 both take 668 steps, session 17)
 # the cost and the effect-kept tests: measured as above
-SHOCK_EOS_KEPT_MISS = ("measured BB 179.8 m/s exit velocity linear EOS 81.8 vs shock EOS 80.1 m/s (+2.1 %, session 13; "
+SHOCK_EOS_KEPT_MISS = ("measured BB 179.8 m/s exit velocity linear EOS 72.9 vs shock EOS 71.9 m/s (+1.4 %) with the "
+                       "calibrated gel of session 16 and the far field protected to 5 diameters (session 17; +4.5 %, "
+                       "74.3 vs 71.1, a pass, with the far field protected to 1.5 fine radii); before: linear EOS 81.8 vs shock EOS 80.1 m/s (+2.1 %, session 13; "
                        "82.0 and +2.4 % in session 12; "
                        "session 10 -0.3 %, session 5 -2.4 %, -5.9 % with the penalty contact): the shock EOS changes the calibration shot's exit "
                        "velocity by less than 3 %, so keeping it there is not shown to matter")

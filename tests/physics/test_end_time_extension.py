@@ -26,9 +26,11 @@ def _run_with_estimate(tmp_path, monkeypatch, fraction):
 
 
 def test_a_short_estimate_is_extended_until_the_projectile_stops(tmp_path, monkeypatch):
-    # the Poncelet estimate itself (0.83 ms) falls short of this slow BB's stop (measured: 12.6 m/s
-    # left at 0.83 ms, 25 mm deep; stopped at 1.44 ms, 28.0 mm, after three extensions)
-    s, estimate = _run_with_estimate(tmp_path, monkeypatch, 1.0)
+    # an estimate of 0.6 x the Poncelet one (0.83 ms), 0.50 ms, falls short of this slow BB's stop
+    # (measured with the calibrated gel, session 17: 13.9 m/s left at 0.5 ms, 3.6 m/s at 0.8 ms, at
+    # rest at 16.7 mm). With the gel of sessions 3-16 the Poncelet estimate itself fell short (12.6 m/s
+    # left at 0.83 ms; stopped at 1.44 ms, 28.0 mm); the stiffer calibrated gel stops it inside it.
+    s, estimate = _run_with_estimate(tmp_path, monkeypatch, 0.6)
     t = s["timings"]
     # stopped (5 m/s for 50 us), or below 5 m/s when a stretch ended (a ball rebounding in the elastic
     # gel may not stay below it for 50 us)

@@ -106,7 +106,7 @@ def test_far_field_coarsening_is_dropped_for_a_yawed_bullet_that_can_tumble_off_
 def test_time_subcycling_is_on_for_quarter_and_half_models_and_off_for_the_full_model():
     effects, why = _plan(projectile="7n6", impact_velocity_m_s=918)
     assert effects.model_extent == "quarter" and effects.time_subcycling is True
-    assert "every 2nd or 4th step" in why["time_subcycling"].reason and "within 1.2 %" in why["time_subcycling"].reason
+    assert "every 2nd or 4th step" in why["time_subcycling"].reason and "within 1.6 %" in why["time_subcycling"].reason
     effects, why = _plan(projectile="7n6", impact_velocity_m_s=918, yaw_deg=1.5, spin=False)
     assert effects.model_extent == "half" and effects.time_subcycling is True
     effects, why = _plan(projectile="bb-4.5", impact_velocity_m_s=179.8, effects={"model_extent": "full"})

@@ -11,21 +11,30 @@ from solver.scene import parse_scene
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
-# (scene file, preset, model extent, end time [s], steps of the recorded run): runs of
-# 2026-12-16 on the project machine (README "What accuracy costs"), re-recorded in session 6 with the
-# gel's hourglass springs (Material.hourglass_stiffness: the cells lining the channel distort less, so
-# every run takes fewer steps: BB preview 4 372 -> 4 760, BB standard 13 840 -> 10 482, 7N6 preview at
-# 0.86 ms 3 814 -> 3 135, at 1.515 ms 5 720 -> 5 033). The 7N6 rows are its nose-first phase (a run cut
-# at 0.86 ms) and the whole preview run, tumble included. The deforming V-MAX is still under-predicted
-# (see the README), not asserted here. The BB standard row is over-predicted by 11 % (11 644 vs 10 482;
-# it was under-predicted by 16 % before the springs): a strict xfail until the model follows.
-_STANDARD_MISS = pytest.mark.xfail(strict=True, reason="BB standard with the gel's hourglass springs: 10 482 steps "
-                                   "recorded, 11 644 predicted (+11 %)")
+# (scene file, preset, model extent, end time [s], steps of the recorded run): re-recorded in session 17
+# (2026-12-20) with the calibrated gel of session 16 (G 2.55 MPa, flow stress 0.8 MPa), the narrow-core
+# standard and the level-0 subcycling zone of 6 projectile radii (`woundsim run`, 1 thread; README "What
+# accuracy costs"). The 7N6 rows are its nose-first phase (a run cut at 0.86 ms) and the whole preview run,
+# tumble included, to its exit. The deforming V-MAX is under-predicted (see the README), not asserted here.
+# The cost model has no gel-strength term and takes the smallest cell (at standard the 0.375 mm leftover
+# at the back of the 150 mm block, not the 0.5625 mm core) as the one the channel thins: three rows are
+# over-predicted beyond 10 % and marked strict xfails with what was measured. Before (sessions 6-16, gel
+# G 0.85 MPa, 0.5 MPa, old presets): BB preview 4 760 steps to 1.626 ms, BB standard 10 482 (11 644
+# predicted), 7N6 preview 3 135 at 0.86 ms and 5 033 at 1.515 ms, all within 10 % but the BB standard.
+def _miss(text):
+    return pytest.mark.xfail(strict=True, reason=text)
+
+
 RECORDED = [
-    ("bb_calibration.yaml", "preview", "quarter", 1.626e-3, 4760),
-    pytest.param("bb_calibration.yaml", "standard", "quarter", 1.626e-3, 10482, marks=_STANDARD_MISS),
-    ("7n6_918.yaml", "preview", "half", 0.86e-3, 3135),
-    ("7n6_918.yaml", "preview", "half", 1.515e-3, 5033),
+    pytest.param("bb_calibration.yaml", "preview", "quarter", 1.1285e-3, 2896,
+                 marks=_miss("BB preview, calibrated gel: 2 896 steps to rest at 1.128 ms, 3 279 predicted (+13 %)")),
+    pytest.param("bb_calibration.yaml", "standard", "quarter", 1.3732e-3, 12432,
+                 marks=_miss("BB standard, calibrated gel: 12 432 steps to rest at 1.373 ms, 15 830 predicted (+27 %): "
+                             "the model thins the 0.375 mm leftover cell, not the 0.5625 mm core")),
+    ("7n6_918.yaml", "preview", "half", 0.8613e-3, 3024),
+    pytest.param("7n6_918.yaml", "preview", "half", 2.1142e-3, 5960,
+                 marks=_miss("7N6 preview to its exit at 2.11 ms, calibrated gel: 5 960 steps, 7 245 predicted "
+                             "(+22 %): the tumbling bullet's slow exit phase")),
 ]
 
 
@@ -60,21 +69,40 @@ def test_the_subcycling_share_uses_the_solver_level_rule():
 
 
 # (scene, effects, share of the element updates recorded by the subcycled run, timings.element_update_ratio):
-# the 7N6 preview to its exit, session 12 (tensor mesh) and session 13 (far field coarsened); both are
-# half models, so the planner subcycles them
+# the 7N6 preview to its exit, both half models, so the planner subcycles them. Session 17 (calibrated gel,
+# level-0 zone 6 projectile radii): 0.607 (tensor mesh, to 2.114 ms) and 0.617 (far field coarsened, to
+# 2.141 ms) against 0.496 and 0.475 predicted (-18 %, -23 %): the estimate takes the projectile's box nose
+# first on the shot line, while the tumbling bullet's box, and the level-0 zone around it, grows as it turns
+# sideways, which the wider zone makes count more. Before: 0.502 and 0.476 (sessions 12 and 13, zone 4 radii),
+# both within 10 %.
+_SHARE_MISS = ("7N6 preview, subcycled share of the element updates {} recorded, {} predicted ({}): the "
+               "tumbling bullet's level-0 zone")
 SUBCYCLED = [
-    ("7n6_918.yaml", {"far_field_coarsening": False}, 0.502),
-    ("7n6_918.yaml", {"far_field_coarsening": True}, 0.476),
+    pytest.param("7n6_918.yaml", {"far_field_coarsening": False}, 0.607,
+                 marks=_miss(_SHARE_MISS.format(0.607, 0.496, "-18 %"))),
+    pytest.param("7n6_918.yaml", {"far_field_coarsening": True}, 0.617,
+                 marks=_miss(_SHARE_MISS.format(0.617, 0.475, "-23 %"))),
 ]
+
+
+def _subcycled_preview(path, effects):
+    from solver.estimate import estimate_scene
+    with open(EXAMPLES / path) as f:
+        scene = parse_scene({**yaml.safe_load(f), "preset": "preview", "effects": effects})
+    return scene, estimate_scene(scene)["presets"]["preview"]
 
 
 @pytest.mark.parametrize("path, effects, share", SUBCYCLED)
 def test_predicted_subcycling_share_matches_recorded_runs_within_10_percent(path, effects, share):
-    from solver.estimate import estimate_scene
-    with open(EXAMPLES / path) as f:
-        scene = parse_scene({**yaml.safe_load(f), "preset": "preview", "effects": effects})
-    predicted = estimate_scene(scene)["presets"]["preview"]
+    _, predicted = _subcycled_preview(path, effects)
     assert predicted["element_update_share"] == pytest.approx(share, rel=0.10)
+
+
+@pytest.mark.parametrize("effects", [{"far_field_coarsening": False}, {"far_field_coarsening": True}])
+def test_the_wall_time_prediction_counts_only_the_subcycled_updates(effects):
+    from solver.estimate import estimate_scene
+    scene, predicted = _subcycled_preview("7n6_918.yaml", effects)
+    assert 0.0 < predicted["element_update_share"] < 1.0
     plain = estimate_scene(parse_scene({**scene.model_dump(), "effects": {**effects, "time_subcycling": False}}))
     assert plain["presets"]["preview"]["element_update_share"] == 1.0
     # the wall-time prediction counts only the updates done

@@ -113,11 +113,16 @@ def test_a_free_subcycled_block_conserves_momentum_and_moves_like_the_unsubcycle
         s, mm, w = model.tie_slaves, model.tie_masters, model.tie_weights
         on_edge = (1 - w)[:, None] * model.x[mm[:, 0]] + w[:, None] * model.x[mm[:, 1]]
         np.testing.assert_allclose(model.x[s], on_edge, atol=1e-15)
-        runs[subcycling] = (sim, model.x - model.x0, model.dev_stress.copy())
-    (plain, u_plain, s_plain), (sub, u_sub, s_sub) = runs[False], runs[True]
+        runs[subcycling] = (sim, model.x - model.x0, model.dev_stress.copy(), model.v.copy())
+    (plain, u_plain, s_plain, v_plain), (sub, u_sub, s_sub, _) = runs[False], runs[True]
     assert sub.element_update_ratio < 0.85                # measured 0.775 (643 elements, 180 steps)
     assert sub.time == pytest.approx(plain.time, rel=0.02)
-    # the same motion: displacements within 1 % of their largest value, stresses within 3 %
-    # (measured on the smaller block: 0.11 % and 1.3 %; momentum 2.8e-5, balance -5e-5)
+    # the same motion at the same time: the subcycled run stops only at the end of a major cycle, up
+    # to 3 fine steps past the plain run's end (204.2 against 200.9 us with the calibrated gel, a
+    # 1.7 % gap at its few m/s), so the plain displacements are carried on to its end time with their
+    # velocities. Displacements within 1 % of their largest value, stresses within 3 % (measured:
+    # 0.16 % with G 0.85 MPa, 0.27 % with the calibrated 2.55 MPa; 0.11 % and 1.3 % on the smaller
+    # block; momentum 2.8e-5, balance -5e-5)
+    u_plain = u_plain + v_plain * (sub.time - plain.time)
     assert np.abs(u_sub - u_plain).max() < 0.01 * np.abs(u_plain).max()
     assert np.abs(s_sub - s_plain).max() < 0.03 * np.abs(s_plain).max()

@@ -16,10 +16,9 @@ const KNOWN_FIELDS = new Set([...NUMBER_FIELDS, "title", "projectile", "projecti
 
 const PRESET_TEXT = {
   preview: ["Preview", "a coarse look: trends only"],
-  standard: ["Standard", "the default, where the gelatin is calibrated (FBI BB shot); not mesh-converged: " +
-    "a tumbling bullet's exit speed can differ a lot at Fine"],
-  fine: ["Fine", "a finer mesh for convergence checks; the gelatin is calibrated at Standard, so the FBI BB " +
-    "goes 117 mm here against 89 mm at Standard"],
+  standard: ["Standard", "the default, where the gelatin is calibrated (FBI BB shot: 85 mm here, 87 mm at Fine); " +
+    "a tumbling bullet's exit speed is not shown to be mesh-converged"],
+  fine: ["Fine", "a finer mesh for convergence checks, about 3x the cells and 4x the time of Standard"],
   reference: ["Reference", "convergence reference; expensive"],
 };
 const EFFECTS = {
