@@ -77,8 +77,8 @@ def accuracy_cautions(preset: str, tumbled: bool, before_the_run: bool = False) 
         )})
     elif tumbled:
         cautions.append({"code": "tumble_not_mesh_converged", "message": (
-            f"{tumble} Its exit velocity and neck are not shown to be mesh-converged: the 7N6 at 918 m/s exits "
-            "at 229.1 m/s at standard, and with the earlier gel fit the same core mesh exited at 236.6 m/s against "
-            "280 m/s on a finer one; when it turns, and so how fast it leaves, follows the mesh."
+            f"{tumble} Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at 229.1 m/s "
+            "at standard and 355.7 m/s at fine (neck 132.5 vs 178.9 mm, 2026-12-20): the coarser mesh drags the "
+            "bullet more before it turns, so it turns earlier."
         )})
     return cautions

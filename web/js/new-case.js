@@ -17,7 +17,7 @@ const KNOWN_FIELDS = new Set([...NUMBER_FIELDS, "title", "projectile", "projecti
 const PRESET_TEXT = {
   preview: ["Preview", "a coarse look: trends only"],
   standard: ["Standard", "the default, where the gelatin is calibrated (FBI BB shot: 85 mm here, 87 mm at Fine); " +
-    "a tumbling bullet's exit speed is not shown to be mesh-converged"],
+    "a tumbling bullet's exit speed is not mesh-converged (7N6: 229 m/s here, 356 m/s at Fine)"],
   fine: ["Fine", "a finer mesh for convergence checks, about 3x the cells and 4x the time of Standard"],
   reference: ["Reference", "convergence reference; expensive"],
 };
