@@ -106,9 +106,11 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
                               x, node_slot_ptr, node_slots, projectile_nodes, tie_slaves, tie_masters,
                               dt_new / safety)
                 counts = level_counts(elem_level, alive, max_level)
+                # a cycle with no coarse node ends after this step (below): its updates count once
+                steps_in_cycle = 1 if sub_state[SUB_COARSEST] == 0 else period
                 for k in range(counts.shape[0]):
-                    sub_state[SUB_UPDATES] += counts[k] * (period >> k)
-                    sub_state[SUB_FULL_UPDATES] += counts[k] * period
+                    sub_state[SUB_UPDATES] += counts[k] * max(steps_in_cycle >> k, 1)
+                    sub_state[SUB_FULL_UPDATES] += counts[k] * steps_in_cycle
             else:
                 # never longer than the cycle's earlier substeps: a held element's period is the sum
                 # of the substeps it spans
@@ -185,17 +187,12 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
         done = synchronised and (steps >= max_steps or time >= t_end)
         if subcycling:
             phase = (phase + 1) % period
-            if sub_state[SUB_COARSEST] == 0 and phase == 1:
+            if sub_state[SUB_COARSEST] == 0:
                 # no node is coarse (the projectile's zone covers the block): the cycle ends after its
                 # first step, which updated every element, and the next one re-assigns the levels, so
                 # such a block steps as without subcycling (a cycle held the step to its first
                 # substep's for 3 more steps: the short-block hard case ran 22 % shorter steps than
-                # plain and its tip crossed an axis cell that plain eroded first, session 17). Its
-                # element updates count once, not as a whole cycle's
-                counts = level_counts(elem_level, alive, max_level)
-                for k in range(counts.shape[0]):
-                    sub_state[SUB_UPDATES] -= counts[k] * ((period >> k) - 1)
-                    sub_state[SUB_FULL_UPDATES] -= counts[k] * (period - 1)
+                # plain and its tip crossed an axis cell that plain eroded first, session 17)
                 phase = 0
                 for k in range(max_level + 1):
                     level_elapsed[k] = 0.0
