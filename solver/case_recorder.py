@@ -40,6 +40,14 @@ def live_projectile_nodes(case) -> np.ndarray:
     live = elements[m.alive[elements] > 0.0]
     return nodes[np.isin(nodes, m.conn[live])]
 
+
+def _widest_radius(x: np.ndarray, centre: np.ndarray, direction: np.ndarray) -> float:
+    """Largest distance of the points x from the line through centre along the unit direction."""
+    r = x - centre
+    radial = r - np.outer(r @ direction, direction)
+    return float(np.sqrt((radial ** 2).sum(axis=1)).max())
+
+
 class CaseRecorder:
     def __init__(self, case: CaseModel, out_dir: Path, t_end: float):
         self.case = case
@@ -67,6 +75,16 @@ class CaseRecorder:
             length = s.max() - s.min()
             self.front_group = p[s > s.max() - 0.3 * length]
             self.rear_group = p[s < s.min() + 0.3 * length]
+        # the undeformed mesh's widest radius about the shot line through its centre of mass
+        # (frontal_area_ratio's reference)
+        elements = case.projectile_element_ids
+        mesh_nodes = np.unique(m.conn[elements]) if len(elements) else p
+        centre = (m.mass[p, None] * m.x0[p]).sum(axis=0) / m.mass[p].sum()
+        if case.symmetry in ("half", "quarter"):
+            centre[1] = 0.0                      # on the symmetry plane(s), as _projectile_state
+        if case.symmetry == "quarter":
+            centre[0] = 0.0
+        self.initial_frontal_radius = _widest_radius(m.x0[mesh_nodes], centre, axis0)
         self.material_id = m.material.copy()
         self.is_gel = self.material_id == MATERIAL_ID_GEL
         self.projectile_element_mass = m.vol0[case.projectile_element_ids] * m.mat_params[m.material[case.projectile_element_ids], 0]
@@ -146,11 +164,13 @@ class CaseRecorder:
         return com, vel, axis, omega, kinetic
 
     def frontal_area_ratio(self) -> float:
-        """Frontal (presented) area of the deformed projectile over its initial π a²: the widest
+        """Frontal (presented) area of the deformed projectile over its initial one: the widest
         radius of its nodes that a live element still holds, about the line through its centre
-        of mass along its velocity (a mushroomed V-MAX: ≥ 1.5 in issue #3)."""
+        of mass along its velocity, over the same radius of the undeformed mesh at t = 0 (a
+        mushroomed V-MAX: ≥ 1.5 in issue #3). Over the mesh's own radius, not the nominal a: the
+        BB's faceted sphere mesh puts its widest nodes 2.3 % outside a, which read as a 4.6 %
+        larger area on a ball that never deformed (session 18)."""
         m = self.case.model
-        p = self.p_nodes
         com, vel, _, _, _ = self._projectile_state()
         direction = vel / max(np.linalg.norm(vel), 1e-300)
         if not np.isfinite(direction).all() or np.linalg.norm(vel) == 0.0:
@@ -159,10 +179,8 @@ class CaseRecorder:
         live_nodes = np.unique(m.conn[elements[m.alive[elements] > 0]])
         if len(live_nodes) == 0:
             return 0.0
-        r = m.x[live_nodes] - com
-        radial = r - np.outer(r @ direction, direction)
-        radius = float(np.sqrt((radial ** 2).sum(axis=1)).max())
-        return (radius / (0.5 * self.case.projectile.info.diameter)) ** 2
+        radius = _widest_radius(m.x[live_nodes], com, direction)
+        return (radius / self.initial_frontal_radius) ** 2
 
     def sample(self, sim) -> None:
         t = sim.time

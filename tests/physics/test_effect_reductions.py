@@ -128,14 +128,24 @@ BY_NAME = {p.name: p for p in PAIRS}
 # the far field coarsened (the planner's default; the far-field pairs compare it with the tensor mesh).
 KNOWN_MISSES: dict[tuple[str, str], str] = {
     ("quarter-7n6", "max_stressed_zone_diameter_mm"):
-        "measured 52.2 mm quarter vs 58.5 mm full (-10.8 %; exit 849.2 vs 839.8 m/s, +1.1 %) with the calibrated gel "
+        "measured 52.2 mm quarter vs 58.5 mm full (-10.8 %; exit 849.2 vs 839.8 m/s, +1.1 %; the same in session 18, "
+        "when the zone histories were compared: within 3.3 % up to the exit at 0.075 ms, 42.7 vs 44.1 mm, and 50.6 vs "
+        "53.8 mm at 0.100 ms; the full model's then jumps to 58.3 mm in the last 4 us of the run, 30 us after the exit, "
+        "while its edge, 27-29 mm from the line, crosses the 6-8 mm cells towards the 40 mm half-width: the zone "
+        "after exit, not the shot) with the calibrated gel "
         "of session 16 (zone at 0.72 MPa) and the far field protected to 5 diameters (session 17; quarter model on "
         "the tensor mesh 51.8 mm); before: 41.6 mm quarter vs 43.9 mm full (-5.2 %; exit 848.8 vs 839.3 m/s, +1.1 %) with the far field "
         "coarsened (session 10; 42.2 vs 43.6, -3.2 %, on the tensor mesh): the iso-surface zone (with the old "
         "hourglass control too: 42.2 vs 43.7, -3.4 %); the largest-centroid measure gave -2.3 %; the full model's "
         "bullet does not stay on the axis after exit",
     ("rigid-bb", "exit_velocity_m_s"):
-        "measured 71.9 m/s rigid vs 75.5 m/s deformable (-4.8 %) with the calibrated gel of session 16 (session 17); "
+        "measured 71.9 m/s rigid vs 75.5 m/s deformable (-4.8 %) with the calibrated gel of session 16 (session 17; "
+        "the same in session 18). The error is the deformable ball's, not the rigid one's (session 18, "
+        "RIGID_BB_BY_MESH): the rigid ball's exit speed stays within 1 % from `standard` to `fine` (119.6 / 118.8 / "
+        "119.3 / 119.9 m/s), while the deformable one's follows the ratio of its surface cells to the gel's (112.9 / "
+        "107.6 / 117.4 / 119.8 m/s) and dents itself at the contacts (plastic strain up to 7.6 % at a mean nose "
+        "pressure of 0.075 of its yield); where the gel's cells are finer than the ball's they agree within 3 % "
+        "(test_rigid_ball_gives_the_deformable_balls_headline_within_3_percent_at_fine). "
         "before: 80.1 m/s rigid vs 84.4 m/s deformable (-5.1 %, session 13; 84.3 and -5.0 % in session 10) with "
         "the far field coarsened (session 10; "
         "79.0 vs 83.3, -5.2 %, on the tensor mesh; -2.1 % with the viscous-only gel hourglass "
@@ -147,7 +157,8 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "one (whole body, at exit; bullet kinetic energy 1.187 vs 1.318 J), the rigid pairs resolving each "
         "penetration on the gel node alone where the deformable ones share it with the ball's surface nodes",
     ("rigid-bb", "max_stressed_zone_diameter_mm"):
-        "measured 27.0 mm rigid vs 25.8 mm deformable (+4.7 %, calibrated gel, zone at 0.72 MPa, session 17); "
+        "measured 27.0 mm rigid vs 25.8 mm deformable (+4.7 %, calibrated gel, zone at 0.72 MPa, sessions 17 and 18; "
+        "at `fine` 20.2 vs 20.2 mm, RIGID_BB_BY_MESH); "
         "before: 26.0 mm rigid vs 24.8 mm deformable (+4.8 %, sessions 12 and 13; 24.9 and +4.4 % in session 10): "
         "see the exit velocity of this pair",
     ("linear-eos-bb-20", "max_stressed_zone_diameter_mm"):
@@ -285,6 +296,37 @@ def test_reduced_model_is_cheaper(runner, name):
     else:
         assert work_ratio < 1.0, message
     assert work_ratio <= pair.max_work_ratio, message
+
+
+# ---------------------------------------------------------------------------- rigid ball, resolved gel
+# The rigid-bb pair by mesh (session 18, 2026-12-23, 1 thread; the pair's scene at each preset; "ball" = the
+# deformable ball's cells per radius, `fine` uses 4, the others 3): exit velocity rigid vs deformable [m/s],
+# stressed zone rigid vs deformable [mm], the deformable ball's internal energy (quarter model) at 0.1 ms:
+#   preview  (gel 1.5 mm, ball 0.75 mm):   71.9 vs  75.5 (-4.8 %), 27.0 vs 25.8 (+4.7 %), 0.063 J, plastic strain 7.6 %
+#   standard (gel 0.56 mm, ball 0.75 mm): 119.6 vs 112.9 (+5.9 %), 21.0 vs 22.0 (-4.6 %), 0.012 J, 0.6 %
+#     the same, the ball linear-elastic:  119.6 vs 114.7 (+4.3 %), 21.0 vs 21.4 (-1.9 %)
+#   standard, ball 4 cells per radius:    118.8 vs 107.6 (+10.4 %), 21.0 vs 23.0 (-8.7 %), 0.017 J, 1.9 %
+#   fine     (gel 0.375 mm, ball 0.56 mm): 119.3 vs 117.4 (+1.6 %), 20.2 vs 20.2 (0.0 %)
+#   fine, ball 3 cells per radius:        119.9 vs 119.8 (+0.1 %), 19.9 vs 20.3 (-2.0 %)
+# The rigid ball is mesh-converged within 1 %; the deformable one is not: its contact with the gel's lumped
+# nodes dents it (the ball's mean nose pressure is 0.075 of its yield, so a real BB does not yield) and its
+# drag follows how its surface cells meet the gel's. So the preview miss above is the unreduced model's error,
+# and where the gel is resolved (`fine`, cells finer than the ball's) the reduction holds within 3 %.
+RIGID_BB_RESOLVED_PRESET = "fine"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("headline", BY_NAME["rigid-bb"].headlines)
+def test_rigid_ball_gives_the_deformable_balls_headline_within_3_percent_at_fine(runner, headline):
+    pair = BY_NAME["rigid-bb"]
+    reduced, full = (runner.run({**scene_dict(pair.base, effects), "preset": RIGID_BB_RESOLVED_PRESET})
+                     for effects in (None, pair.unreduced))
+    message = describe(pair, headline, reduced, full)
+    print(message)
+    assert decision(reduced, "rigid_projectile") is True and decision(full, "rigid_projectile") is False
+    assert reduced["headline"]["exited"] and full["headline"]["exited"], message
+    a, b = reduced["headline"][headline], full["headline"][headline]
+    assert abs(relative_difference(a, b)) <= REL_TOL, message
 
 
 # ---------------------------------------------------------------------------- time subcycling
