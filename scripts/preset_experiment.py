@@ -39,6 +39,8 @@ def main(argv=None) -> int:
     ap.add_argument("--fine-radius-diameters", type=float, help="radius of the uniformly fine core [diameters]")
     ap.add_argument("--growth", type=float, help="transverse growth of the cells outside the core")
     ap.add_argument("--max-element-mm", type=float, help="largest gel cell [mm]")
+    ap.add_argument("--projectile-elements-per-radius", type=int,
+                    help="cells per radius of the projectile's own mesh (a rigid one's facets too)")
     ap.add_argument("--gel-yield-mpa", type=float, help="flow stress of the default gel [MPa]")
     ap.add_argument("--gel-shear-mpa", type=float, help="shear modulus of the default gel [MPa]")
     ap.add_argument("--impact-velocity", type=float, help="impact velocity [m/s] instead of the scene's")
@@ -52,7 +54,8 @@ def main(argv=None) -> int:
 
     changes = {"elements_per_diameter": a.elements_per_diameter, "fine_radius_diameters": a.fine_radius_diameters,
                "transverse_growth": a.growth,
-               "max_element_size": None if a.max_element_mm is None else a.max_element_mm * 1e-3}
+               "max_element_size": None if a.max_element_mm is None else a.max_element_mm * 1e-3,
+               "projectile_elements_per_radius": a.projectile_elements_per_radius}
     presets.PRESETS[a.preset] = dataclasses.replace(presets.PRESETS[a.preset],
                                                     **{k: v for k, v in changes.items() if v is not None})
     gel = materials.GELATIN_PRESETS["10pct-4C"]
