@@ -140,12 +140,12 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "bullet does not stay on the axis after exit",
     ("rigid-bb", "exit_velocity_m_s"):
         "measured 71.9 m/s rigid vs 75.5 m/s deformable (-4.8 %) with the calibrated gel of session 16 (session 17; "
-        "the same in session 18). The error is the deformable ball's, not the rigid one's (session 18, "
-        "RIGID_BB_BY_MESH): the rigid ball's exit speed stays within 1 % from `standard` to `fine` (119.6 / 118.8 / "
-        "119.3 / 119.9 m/s), while the deformable one's follows the ratio of its surface cells to the gel's (112.9 / "
-        "107.6 / 117.4 / 119.8 m/s) and dents itself at the contacts (plastic strain up to 7.6 % at a mean nose "
-        "pressure of 0.075 of its yield); where the gel's cells are finer than the ball's they agree within 3 % "
-        "(test_rigid_ball_gives_the_deformable_balls_headline_within_3_percent_at_fine). "
+        "the same in session 18). Session 18 (the comment above test_rigid_ball_gives_the_deformable_balls_headline_"
+        "within_3_percent_at_fine) ran the pair on finer meshes of the gel and of the ball. The gap is a "
+        "discretisation error of the contact between the ball's facets and the gel's cells, on both sides: it "
+        "closes to 0.1-1.6 % once the ball's cells are no larger than the gel's, or the gel is at `fine`. At "
+        "preview the deformable ball also dents itself (plastic strain 7.6 % at a mean nose pressure of 0.075 of "
+        "its yield). "
         "before: 80.1 m/s rigid vs 84.4 m/s deformable (-5.1 %, session 13; 84.3 and -5.0 % in session 10) with "
         "the far field coarsened (session 10; "
         "79.0 vs 83.3, -5.2 %, on the tensor mesh; -2.1 % with the viscous-only gel hourglass "
@@ -158,7 +158,7 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "penetration on the gel node alone where the deformable ones share it with the ball's surface nodes",
     ("rigid-bb", "max_stressed_zone_diameter_mm"):
         "measured 27.0 mm rigid vs 25.8 mm deformable (+4.7 %, calibrated gel, zone at 0.72 MPa, sessions 17 and 18; "
-        "at `fine` 20.2 vs 20.2 mm, RIGID_BB_BY_MESH); "
+        "at `fine` 20.2 vs 20.2 mm, see test_rigid_ball_gives_the_deformable_balls_headline_within_3_percent_at_fine); "
         "before: 26.0 mm rigid vs 24.8 mm deformable (+4.8 %, sessions 12 and 13; 24.9 and +4.4 % in session 10): "
         "see the exit velocity of this pair",
     ("linear-eos-bb-20", "max_stressed_zone_diameter_mm"):
@@ -306,12 +306,19 @@ def test_reduced_model_is_cheaper(runner, name):
 #   standard (gel 0.56 mm, ball 0.75 mm): 119.6 vs 112.9 (+5.9 %), 21.0 vs 22.0 (-4.6 %), 0.012 J, 0.6 %
 #     the same, the ball linear-elastic:  119.6 vs 114.7 (+4.3 %), 21.0 vs 21.4 (-1.9 %)
 #   standard, ball 4 cells per radius:    118.8 vs 107.6 (+10.4 %), 21.0 vs 23.0 (-8.7 %), 0.017 J, 1.9 %
+#     the same, the ball linear-elastic:  118.8 vs 112.6 (+5.5 %), 21.0 vs 21.7 (-3.2 %)
+#   standard, ball 5 cells per radius:    113.3 vs 114.6 (-1.1 %), 21.7 vs 21.7 (0.0 %)
+#   standard, ball 6 cells per radius:    113.0 vs 112.8 (+0.2 %), 21.4 vs 21.5 (-0.5 %)
 #   fine     (gel 0.375 mm, ball 0.56 mm): 119.3 vs 117.4 (+1.6 %), 20.2 vs 20.2 (0.0 %)
 #   fine, ball 3 cells per radius:        119.9 vs 119.8 (+0.1 %), 19.9 vs 20.3 (-2.0 %)
-# The rigid ball is mesh-converged within 1 %; the deformable one is not: its contact with the gel's lumped
-# nodes dents it (the ball's mean nose pressure is 0.075 of its yield, so a real BB does not yield) and its
-# drag follows how its surface cells meet the gel's. So the preview miss above is the unreduced model's error,
-# and where the gel is resolved (`fine`, cells finer than the ball's) the reduction holds within 3 %.
+#   fine, ball 5 cells per radius:        121.3 vs 119.6 (+1.4 %), 20.5 vs 20.5 (0.0 %)
+# Neither side is mesh-converged on its own: at `standard` the rigid ball's exit falls from 119.6 to 113.0 m/s
+# as its facets go from 3 to 6 per radius, and at `fine` it stays at 119.3-121.3. Both follow how the ball's
+# facets meet the gel's cells. The deformable ball also dents itself at the contacts: its mean nose pressure is
+# 0.075 of its yield, so a real BB does not yield, but the one-step impacts of single lumped gel nodes do. The
+# two agree within 1.6 % once the ball's cells are no larger than the gel's (standard, 5-6 per radius), or where
+# the gel is at `fine`. So the preview miss above is this contact discretisation error, in both models. At
+# `fine`, with the preset's own 4 per radius, the reduction holds within 3 %.
 RIGID_BB_RESOLVED_PRESET = "fine"
 
 
