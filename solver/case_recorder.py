@@ -41,6 +41,16 @@ def live_projectile_nodes(case) -> np.ndarray:
     return nodes[np.isin(nodes, m.conn[live])]
 
 
+def _onto_symmetry_planes(vector: np.ndarray, symmetry: str) -> np.ndarray:
+    """The vector with the components across the model's symmetry planes zeroed (y for a half model,
+    x and y for a quarter one): a reduced model's bullet centre, velocity and axis lie in its planes."""
+    if symmetry in ("half", "quarter"):
+        vector[1] = 0.0
+    if symmetry == "quarter":
+        vector[0] = 0.0
+    return vector
+
+
 def _widest_radius(x: np.ndarray, centre: np.ndarray, direction: np.ndarray) -> float:
     """Largest distance of the points x from the line through centre along the unit direction."""
     r = x - centre
@@ -79,11 +89,7 @@ class CaseRecorder:
         # (frontal_area_ratio's reference)
         elements = case.projectile_element_ids
         mesh_nodes = np.unique(m.conn[elements]) if len(elements) else p
-        centre = (m.mass[p, None] * m.x0[p]).sum(axis=0) / m.mass[p].sum()
-        if case.symmetry in ("half", "quarter"):
-            centre[1] = 0.0                      # on the symmetry plane(s), as _projectile_state
-        if case.symmetry == "quarter":
-            centre[0] = 0.0
+        centre = _onto_symmetry_planes((m.mass[p, None] * m.x0[p]).sum(axis=0) / m.mass[p].sum(), case.symmetry)
         self.initial_frontal_radius = _widest_radius(m.x0[mesh_nodes], centre, axis0)
         self.material_id = m.material.copy()
         self.is_gel = self.material_id == MATERIAL_ID_GEL
@@ -137,10 +143,8 @@ class CaseRecorder:
         mass = w.sum()
         com = (w[:, None] * m.x[p]).sum(axis=0) / mass
         vel = (w[:, None] * m.v[p]).sum(axis=0) / mass
-        if self.case.symmetry in ("half", "quarter"):
-            com[1] = 0.0; vel[1] = 0.0
-        if self.case.symmetry == "quarter":
-            com[0] = 0.0; vel[0] = 0.0
+        _onto_symmetry_planes(com, self.case.symmetry)
+        _onto_symmetry_planes(vel, self.case.symmetry)
         if self.case.rigid is not None:
             # the body rotation R maps the mesh as built (yaw already applied) to now, so the
             # axis is R times the initial axis, not R's third column (that was the yaw-free axis)
@@ -149,11 +153,8 @@ class CaseRecorder:
             axis = R @ axis0
             omega = self.case.rigid.state[22:25].copy()
         else:
-            axis = m.x[self.front_group].mean(axis=0) - m.x[self.rear_group].mean(axis=0)
-            if self.case.symmetry in ("half", "quarter"):
-                axis[1] = 0.0
-            if self.case.symmetry == "quarter":
-                axis[0] = 0.0
+            axis = _onto_symmetry_planes(m.x[self.front_group].mean(axis=0) - m.x[self.rear_group].mean(axis=0),
+                                         self.case.symmetry)
             axis /= max(np.linalg.norm(axis), 1e-300)
             r = m.x[p] - com
             L = (w[:, None] * np.cross(r, m.v[p] - vel)).sum(axis=0)

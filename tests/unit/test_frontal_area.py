@@ -2,7 +2,6 @@
 the V-MAX's mushrooming criterion >= 1.5x in issue #3) is taken over the undeformed mesh's own frontal
 area: the BB's faceted sphere mesh has its widest nodes 2.3 % outside the nominal radius, which read as
 1.046 on a ball that never deformed (every deformable BB run up to session 17)."""
-import numpy as np
 import pytest
 
 from solver.builder import build_case
