@@ -10,10 +10,7 @@ crushed below Material.erosion_volume_ratio of its volume (past the shock EOS's 
 inverted one die at once; for the others the stress is not removed at once:
 it is scaled by a factor that starts at 0.8 and is multiplied by 0.8 every cycle until it drops
 below 0.1 (about 10 cycles), as OpenRadioss does for failed solids (fail_johnson.F, Ifail_so=1),
-which avoids the force shock of instant deletion. A failing cell's step is its live step over
-sqrt(factor) (failing_element_time_step), so it no longer holds the whole model's step down, and a
-cycle longer than its own live step takes 0.8 for each of its own steps spanned
-(ramp_within_own_step), so the ramp never lasts longer in time than when the cell set the step. The internal energy it holds when it dies is
+which avoids the force shock of instant deletion. The internal energy it holds when it dies is
 booked as eroded energy by the audit.
 
 Its nodes keep their mass (as in LS-DYNA and Radioss), except where a deformable projectile sheds
@@ -47,44 +44,6 @@ def next_alive_factor(alive, plastic_strain, critical_strain):
     if alive < DEAD_BELOW:
         return 0.0
     return alive
-
-
-@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
-def ramp_within_own_step(factor, dt_taken, dt_e):
-    """The stress factor of a failing element after a step dt_taken longer than its own stable step
-    dt_e (at full force): it falls by RAMP for each of its own steps the step spanned, not once.
-
-    While the failing cells set the model's step themselves (dt_taken <= dt_e), the ramp takes one
-    factor RAMP per cycle as before. Once their step is scaled up as their force falls
-    (failing_element_time_step), a cycle can span several of their own steps, and one RAMP per
-    cycle would let a dying cell resist for longer in time: 7N6 quarter, 40 mm block, preview, the
-    subcycled run's exit fell from 838.3 to 802.8 m/s and the full-model BB's from 70.1 to 66.1 m/s
-    (session 19). This keeps the ramp's duration in the cell's own time, so it is never longer than
-    before; the factor only falls faster, which keeps the scaled step safe."""
-    if factor < ALIVE and dt_e > 0.0 and dt_taken > dt_e:
-        factor *= RAMP ** (dt_taken / dt_e - 1.0)
-        if factor < DEAD_BELOW:
-            return 0.0
-    return factor
-
-
-@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
-def failing_element_time_step(dt_e, factor):
-    """Stable time step of an element whose whole force is scaled by its stress factor (0 < factor <= 1).
-
-    A failing element's forces are factor x its stress and bulk viscosity (its hourglass forces are
-    off), so its stiffness and its viscous damping both scale by the factor while the nodal masses
-    stay: its highest frequency falls by sqrt(factor), and the damped limit
-    dt = L / (q + sqrt(q^2 + c^2)) (Belytschko, Liu & Moran 2000, eq. 6.3.24 with the bulk viscosity)
-    holds with c and q both scaled by sqrt(factor), i.e. dt_e / sqrt(factor). The factor only falls
-    during the ramp, so the step taken next is safe for the next cycle's smaller force too.
-    Without it the cells crushed ahead of a fast nose, each failing over ~10 cycles, set the step
-    of the whole model: 7N6 at 918 m/s, standard, first 80 us, every 2 us: the element setting the
-    step was a failing one (factor 0.1-0.8, V/V0 0.7-0.9, up to 5.5 GPa) in 31 of 38 samples
-    (session 19; README "Speed")."""
-    if factor < ALIVE:
-        return dt_e / np.sqrt(factor)
-    return dt_e
 
 
 @numba.njit(inline="always", fastmath=FASTMATH, cache=True)

@@ -36,12 +36,11 @@ PRESETS: dict[str, AccuracyPreset] = {p.name: p for p in (
     AccuracyPreset("standard", 8.0, 1.0, 1.3, 8e-3, 1.0, 3, 0.9, 11, 1e-6,
                    "default, minutes on a lab machine: the shot line resolved with 8 cells per diameter within one "
                    "diameter, then cells growing 1.3x; the gel's strength is calibrated on the FBI BB shot at this "
-                   "preset (83.2-86.2 mm for impact speeds 1e-4 apart, FBI 85 +- 10 mm) and the same BB goes 87.2-88.4 mm at "
-                   "fine (3.2 % deeper on the means, 2026-12-24)"),
+                   "preset (84.5 mm, FBI 85 +- 10 mm) and the same BB goes 87.2 mm at fine (3.1 % deeper, 2026-12-20)"),
     AccuracyPreset("fine", 12.0, 1.0, 1.25, 6e-3, 1.0, 4, 0.9, 21, 0.5e-6,
                    "a finer mesh (about 3x the elements and 4x the time of standard) for convergence checks: "
-                   "12 cells per diameter within one diameter; the FBI BB calibration shot goes 87.2-88.4 mm here "
-                   "against 83.2-86.2 mm at standard"),
+                   "12 cells per diameter within one diameter; the FBI BB calibration shot goes 87.2 mm here "
+                   "against 84.5 mm at standard"),
     AccuracyPreset("reference", 16.0, 1.5, 1.2, 4e-3, 1.0, 6, 0.8, 21, 0.25e-6,
                    "convergence reference; expensive"),
 )}
@@ -56,7 +55,7 @@ CALIBRATED_PRESET = "standard"
 
 def accuracy_cautions(preset: str, tumbled: bool, before_the_run: bool = False) -> list[dict]:
     """What a result at `preset` cannot be trusted for, from the measured studies (README "What accuracy
-    costs", 2026-12-24): a list of {"code", "message"} for the result's headline and page. Before the run
+    costs", 2026-12-20): a list of {"code", "message"} for the result's headline and page. Before the run
     (the estimate) `tumbled` means the bullet is expected to tumble (a yawed bullet in gel does)."""
     cautions = []
     tumble = "If the bullet tumbles (a yawed bullet in gel does)," if before_the_run else "The bullet tumbled."
@@ -65,22 +64,21 @@ def accuracy_cautions(preset: str, tumbled: bool, before_the_run: bool = False) 
         # (the depths quoted were measured at fine and preview; reference has no BB run)
         cautions.append({"code": "gel_calibrated_at_standard", "message": (
             f"The gelatin's strength is calibrated on the FBI BB shot at the {CALIBRATED_PRESET} preset. On a "
-            + ("finer mesh the same BB goes a little deeper (87.2–88.4 mm at fine, 83.2–86.2 mm at standard, FBI 85 ± 10 mm): "
+            + ("finer mesh the same BB goes a little deeper (87.2 mm at fine, 84.5 mm at standard, FBI 85 ± 10 mm): "
                "depths here differ from the validated setting by a few per cent." if deeper else
-               "coarser mesh the same BB goes shorter (52.0 mm at preview, 83.2–86.2 mm at standard, FBI 85 ± 10 mm): "
+               "coarser mesh the same BB goes shorter (53.3 mm at preview, 84.5 mm at standard, FBI 85 ± 10 mm): "
                "depths here run well short of the validated setting.")
         )})
     if tumbled and preset == "preview":
         cautions.append({"code": "tumble_chaotic_at_preview", "message": (
             f"{tumble} At preview its exit velocity and neck are chaotic: the 7N6 at 918 m/s exited at "
-            "34.7, 70.1 and 111.2 m/s for impact velocities 1e-4 apart (with the earlier gel fit; 46.0 and 64.2 m/s in "
-            "two runs with the calibrated gel). Read trends only, or run an ensemble (woundsim study accuracy --repeats)."
+            "34.7, 70.1 and 111.2 m/s for impact velocities 1e-4 apart (with the earlier gel fit; 46.0 m/s in one "
+            "run with the calibrated gel). Read trends only, or run an ensemble (woundsim study accuracy --repeats)."
         )})
     elif tumbled:
         cautions.append({"code": "tumble_not_mesh_converged", "message": (
-            f"{tumble} Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at 209.6 m/s "
-            "at standard and 355.7 m/s at fine (neck 125.4 vs 178.9 mm; fine measured on 2026-12-20, before the "
-            "time-step change of 2026-12-24 that moved standard from 228.5 m/s): the coarser mesh drags the bullet "
-            "more before it turns, so it turns earlier."
+            f"{tumble} Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at 229.1 m/s "
+            "at standard and 355.7 m/s at fine (neck 132.5 vs 178.9 mm, 2026-12-20): the coarser mesh drags the "
+            "bullet more before it turns, so it turns earlier."
         )})
     return cautions

@@ -38,7 +38,7 @@ import math
 import numpy as np
 import numba
 
-from solver.erosion import ALIVE, FIRST_RAMP, cockcroft_latham_increment, failing_element_time_step, next_alive_factor, ramp_within_own_step
+from solver.erosion import ALIVE, FIRST_RAMP, cockcroft_latham_increment, next_alive_factor
 from solver.kernels.hex8 import FASTMATH, characteristic_length, volume_gradients
 from solver.kernels.scratch import stack_array_3x8
 from solver.materials import params as P
@@ -297,7 +297,6 @@ def selective_reduced_element(e, slot, xe, ve, b, volume, mi, mp, vol0, vol, dev
     factor = next_alive_factor(factor, mean_plastic, mp[mi, P.EROSION_STRAIN])
     if factor >= ALIVE and (folded or mean_damage >= 1.0):
         factor = FIRST_RAMP
-    factor = ramp_within_own_step(factor, dt_old, dt_e)
 
     # ---- energy-coupled EOS, as the one-point element
     work_dvol = factor * dvol_over_v0
@@ -325,7 +324,7 @@ def selective_reduced_element(e, slot, xe, ve, b, volume, mi, mp, vol0, vol, dev
         element_forces[e, a, 0] = factor * (pq * b[0, a] - f_dev[0, a])
         element_forces[e, a, 1] = factor * (pq * b[1, a] - f_dev[1, a])
         element_forces[e, a, 2] = factor * (pq * b[2, a] - f_dev[2, a])
-    return factor, failing_element_time_step(dt_e, factor)
+    return factor, dt_e
 
 
 @numba.njit(fastmath=FASTMATH, cache=True)

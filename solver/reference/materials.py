@@ -302,9 +302,7 @@ GELATIN_10PCT_4C_CARD = Material(
 # stress alone moved the depth by only ~-25 mm per e-fold and failed the hourglass gate (HG /
 # internal work 0.10) before reaching the FBI band (1.9 MPa: 87.0 mm, 0.187); G raised 3x with
 # 0.8 MPa gives 84.7 mm (HG 0.060) at standard and 86.8 mm at fine (d/12); as landed in session 17
-# (far field kept fine within 5 d, level-0 subcycling zone 6 radii) 84.5 mm and 87.2 mm; since session 19
-# (a failing cell's step scaled by 1/sqrt(its stress factor), solver/erosion.py; not re-fitted) 83.2 mm at
-# standard, 83.2-86.2 mm (mean 85.0) for impact speeds 1e-4 apart, and 88.4 mm at fine. A stiffer
+# (far field kept fine within 5 d, level-0 subcycling zone 6 radii) 84.5 mm and 87.2 mm. A stiffer
 # gel at ballistic rates goes the way Cronin 2011 reports (strength and stiffness rise with strain
 # rate, physics_reference §1c), but the factor 3 is fitted, not measured: the paper's moduli were not
 # retrieved. Measured values:
@@ -315,7 +313,7 @@ GELATIN_10PCT_4C = GELATIN_10PCT_4C_CARD.with_(
                 "on the FBI BB shot",
     shear_modulus=2.55e6,                 # [D] calibrated: 3 x the card's 0.85 MPa (fitted, see above)
     strength=J2LinearHardening(
-        yield_stress=0.8e6,               # [D] calibrated: BB 179.8 m/s -> 84.5 mm (standard preset; mean 85.0 since session 19)
+        yield_stress=0.8e6,               # [D] calibrated: BB 179.8 m/s -> 84.5 mm (standard preset)
         hardening_modulus=0.001e6,        # [C] Zochowski 2019, EH (§1c)
     ),
     sources={"card": "Zochowski 2019, 12th Eur. LS-DYNA Conf. (MaterialMap)",

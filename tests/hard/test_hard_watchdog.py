@@ -62,10 +62,8 @@ def test_a_nan_velocity_is_reported_where_it_is():
 def test_a_crushed_element_collapses_the_time_step_and_is_named():
     # the gel card erodes a cell crushed below 0.6 of its volume at once (Material.
     # erosion_volume_ratio, tests/unit/test_erosion_volume.py); the watchdog is what stops a run
-    # where no erosion criterion catches the crushed element, so the criteria are off here (the
-    # distortion criterion too: since a failing cell's step grows as its force falls and its ramp
-    # keeps to its own step, solver/erosion.py, the flattened cell dies before the step collapses)
-    gel = GELATIN_10PCT_4C.with_(name="gel-no-crush-erosion", erosion_volume_ratio=None, erosion_distortion=None)
+    # where no erosion criterion catches the crushed element, so the criterion is off here
+    gel = GELATIN_10PCT_4C.with_(name="gel-no-crush-erosion", erosion_volume_ratio=None)
     model, sim = _running_box(gel, max_energy_error=None)
     e = 93                                         # an inner element (2nd layer)
     n = model.conn[e]

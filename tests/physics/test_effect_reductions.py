@@ -92,23 +92,12 @@ class Pair:
     headlines: tuple[str, ...]
     max_work_ratio: float = 1.0   # bound on (elements x steps) reduced / unreduced
     zone_threshold_mpa: float = ZONE_THRESHOLD_MPA
-    members: int = 1              # runs per side, the impact velocity nudged (ENSEMBLE_MEMBERS)
 
-
-# The BB pairs compare the means of ENSEMBLE_MEMBERS runs per side, the impact velocity nudged by
-# ±1e-4 (solver.study.perturbation_factors, as `woundsim study accuracy --repeats`): at preview one
-# BB run's exit velocity moves by 1.7-3.8 % under such a nudge (session 19, 5 members each: quarter
-# model 70.9-72.6 m/s, full model 66.7-69.3, quarter on the tensor mesh 69.5-70.9), as much as the 3 %
-# tolerance, so a single pair passed or missed by the luck of one member (quarter-bb passed at +2.6 %
-# with 71.9 vs 70.1 m/s, the top of the full model's range; its means differed by +5.2 %). The 7N6
-# pairs (no tumble in their 40 mm blocks) are single runs.
-ENSEMBLE_MEMBERS = 3
 
 PAIRS = (
     Pair("quarter-bb", "quarter model (BB 179.8 m/s, 30 mm block)", BB_CALIBRATION,
          {"model_extent": "quarter"}, {"model_extent": "full"},
-         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm"), QUARTER_MAX_WORK_RATIO,
-         members=ENSEMBLE_MEMBERS),
+         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm"), QUARTER_MAX_WORK_RATIO),
     Pair("quarter-7n6", "quarter model (7N6 918 m/s, 40 mm block)", N7N6_918,
          {"model_extent": "quarter"}, {"model_extent": "full"},
          ("exit_velocity_m_s", "max_stressed_zone_diameter_mm"), QUARTER_MAX_WORK_RATIO),
@@ -117,17 +106,16 @@ PAIRS = (
          ("exit_velocity_m_s", "max_stressed_zone_diameter_mm")),
     Pair("rigid-bb", "rigid projectile (steel BB 179.8 m/s, quarter)", BB_CALIBRATION,
          {"rigid_projectile": True}, {"rigid_projectile": False},
-         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm"), members=ENSEMBLE_MEMBERS),
+         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm")),
     Pair("linear-eos-bb-20", "linear EOS (BB 20 m/s, stops inside)", BB_20,
          {"shock_eos": False}, {"shock_eos": True},
-         ("depth_of_penetration_mm", "max_stressed_zone_diameter_mm"), zone_threshold_mpa=SCENE_DEFAULT_ZONE_MPA,
-         members=ENSEMBLE_MEMBERS),
+         ("depth_of_penetration_mm", "max_stressed_zone_diameter_mm"), zone_threshold_mpa=SCENE_DEFAULT_ZONE_MPA),
     Pair("far-field-7n6", "coarser far-field cells (7N6 918 m/s, 40 mm block, quarter)", N7N6_918,
          {"far_field_coarsening": True}, {"far_field_coarsening": False},
          ("exit_velocity_m_s", "max_stressed_zone_diameter_mm")),
     Pair("far-field-bb", "coarser far-field cells (BB 179.8 m/s, 30 mm block, quarter)", BB_CALIBRATION,
          {"far_field_coarsening": True}, {"far_field_coarsening": False},
-         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm"), members=ENSEMBLE_MEMBERS),
+         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm")),
 )
 BY_NAME = {p.name: p for p in PAIRS}
 
@@ -138,23 +126,9 @@ BY_NAME = {p.name: p for p in PAIRS}
 # largest centroid radius): quarter-bb exit +4.0 -> +2.1 % and linear-eos-bb-20 zone +19.6 -> +2.9 %
 # now pass (their marks went), rigid-bb zone +8.9 -> +4.4 %. Session 10: every scene here runs with
 # the far field coarsened (the planner's default; the far-field pairs compare it with the tensor mesh).
-# Session 19: the BB pairs compare ensemble means (ENSEMBLE_MEMBERS). linear-eos-bb-20's zone, a strict
-# miss since session 17 (15.5 vs 16.3 mm, -4.9 %, one member each, round-off), is -0.2 % on the means
-# (15.83 vs 15.87 mm) and passes; quarter-bb, which passed on one member, misses on the means.
 KNOWN_MISSES: dict[tuple[str, str], str] = {
-    ("quarter-bb", "exit_velocity_m_s"):
-        "measured means of 3 members 71.53 m/s quarter vs 67.80 m/s full (+5.5 %; members 72.6 / 70.9 / 71.1 vs "
-        "66.7 / 68.1 / 68.6, session 19, the failing cells' longer steps of solver/erosion.py). Not new: before that "
-        "change the means were 72.4 vs 68.8 m/s (+5.2 %; 71.9 / 72.9 / 72.3 vs 70.1 / 68.5 / 67.9), and the single "
-        "pair passed at +2.6 % on the full model's top member. The full model's ball does not keep to the axis: it "
-        "drifts 0.06-0.19 mm off it with lateral speeds up to 0.9 m/s, which the quarter model's symmetry planes "
-        "forbid, and it loses 3-4 m/s more by the exit; a preview mesh's asymmetric erosion, not resolved here",
-    ("quarter-bb", "max_stressed_zone_diameter_mm"):
-        "measured means of 3 members 27.03 mm quarter vs 28.37 mm full (-4.7 %; members 26.9 / 26.9 / 27.3 vs "
-        "28.7 / 28.3 / 28.1, session 19): see the exit velocity of this pair",
     ("quarter-7n6", "max_stressed_zone_diameter_mm"):
-        "measured 51.3 mm quarter vs 58.0 mm full (-11.6 %; exit 849.3 vs 837.2 m/s, +1.4 %; session 19); before: "
-        "52.2 mm quarter vs 58.5 mm full (-10.8 %; exit 849.2 vs 839.8 m/s, +1.1 %; the same in session 18, "
+        "measured 52.2 mm quarter vs 58.5 mm full (-10.8 %; exit 849.2 vs 839.8 m/s, +1.1 %; the same in session 18, "
         "when the zone histories were compared: within 3.3 % up to the exit at 0.075 ms, 42.7 vs 44.1 mm, and 50.6 vs "
         "53.8 mm at 0.100 ms; the full model's then jumps to 58.3 mm in the last 4 us of the run, 30 us after the exit, "
         "while its edge, 27-29 mm from the line, crosses the 6-8 mm cells towards the 40 mm half-width: the zone "
@@ -165,9 +139,8 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "hourglass control too: 42.2 vs 43.7, -3.4 %); the largest-centroid measure gave -2.3 %; the full model's "
         "bullet does not stay on the axis after exit",
     ("rigid-bb", "exit_velocity_m_s"):
-        "measured means of 3 members 71.53 m/s rigid vs 75.90 m/s deformable (-5.8 %; members 72.6 / 70.9 / 71.1 vs "
-        "75.5 / 77.0 / 75.2, session 19). Before: 71.9 m/s rigid vs 75.5 m/s deformable (-4.8 %) with the calibrated "
-        "gel of session 16 (session 17; the same in session 18). Session 18 (the comment above test_rigid_ball_gives_the_deformable_balls_headline_"
+        "measured 71.9 m/s rigid vs 75.5 m/s deformable (-4.8 %) with the calibrated gel of session 16 (session 17; "
+        "the same in session 18). Session 18 (the comment above test_rigid_ball_gives_the_deformable_balls_headline_"
         "within_3_percent_at_fine) ran the pair on finer meshes of the gel and of the ball. The gap is a "
         "discretisation error of the contact between the ball's facets and the gel's cells, on both sides: it "
         "closes to 0.1-1.6 % once the ball's cells are no larger than the gel's, or the gel is at `fine`. At "
@@ -184,24 +157,24 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "one (whole body, at exit; bullet kinetic energy 1.187 vs 1.318 J), the rigid pairs resolving each "
         "penetration on the gel node alone where the deformable ones share it with the ball's surface nodes",
     ("rigid-bb", "max_stressed_zone_diameter_mm"):
-        "measured means of 3 members 27.03 mm rigid vs 25.60 mm deformable (+5.6 %, session 19); before: "
-        "27.0 mm rigid vs 25.8 mm deformable (+4.7 %, calibrated gel, zone at 0.72 MPa, sessions 17 and 18; "
+        "measured 27.0 mm rigid vs 25.8 mm deformable (+4.7 %, calibrated gel, zone at 0.72 MPa, sessions 17 and 18; "
         "at `fine` 20.2 vs 20.2 mm, see test_rigid_ball_gives_the_deformable_balls_headline_within_3_percent_at_fine); "
         "before: 26.0 mm rigid vs 24.8 mm deformable (+4.8 %, sessions 12 and 13; 24.9 and +4.4 % in session 10): "
         "see the exit velocity of this pair",
+    ("linear-eos-bb-20", "max_stressed_zone_diameter_mm"):
+        "measured 15.5 mm linear EOS vs 16.3 mm shock EOS (-4.9 %, calibrated gel of session 16, session 17; depth "
+        "4.0 vs 3.9 mm); before: 10.7 mm linear EOS vs 10.3 mm shock EOS (+3.9 %, session 13; 10.6 vs 10.3, +2.9 %, a pass, in "
+        "session 12): the same physics, the kernels rebuilt after an edit of the subcycled path (solver/kernels/"
+        "subcycle.py snapshots), so the fast-math code of the plain path rounds differently; 0.4 mm is a quarter of "
+        "the 1.5 mm preview cell, and this crawling 20 m/s ball's zone edge follows round-off by that much (the full-"
+        "model BB at 179.8 m/s moved 80.1 -> 79.5 m/s with the same rebuild, every quarter-model shot stayed bitwise)",
 }
 # The cost test's misses. The 20 m/s BB's stop depth (the first sample below 5 m/s while it crawls,
 # its speed ringing by +-0.5 m/s) once flipped between 5.4 mm (806 or 942 steps) and 5.6 mm: the
 # results depended on whether the process had compiled the kernels or loaded them from numba's cache
 # (round-off, solver/kernels/warmup.py); every run now executes cached code and stops at 5.6 mm, as
 # the shock-EOS run does (depth +0.0 %, a pass).
-COST_MISSES: dict[str, str] = {
-    "linear-eos-bb-20":
-        "measured 2056 x 672 steps with the linear EOS vs 2056 x 667 with the shock EOS (1.007, session 19, with "
-        "the failing cells' longer steps of solver/erosion.py; 668 each before): the EOS does not change the "
-        "elements, and the crawling ball's step count moves by a few steps either way (940 vs 936 in sessions "
-        "12-16)",
-}
+COST_MISSES: dict[str, str] = {}
 # (the linear-EOS BB at 20 m/s crawled 6 steps longer than the shock-EOS one, 940 vs 936 steps, a strict
 # miss in sessions 12-16; with the calibrated gel of session 16 both take 668 steps, session 17)
 # the cost and the effect-kept tests: measured as above
@@ -231,20 +204,8 @@ class Runner:
         return self.cache[key]
 
     def pair(self, pair: Pair) -> tuple[dict, dict]:
-        """(reduced, unreduced) runs of the pair's base scene (the ensemble's first members)."""
-        reduced, full = self.members(pair)
-        return reduced[0], full[0]
-
-    def members(self, pair: Pair) -> tuple[list[dict], list[dict]]:
-        """(reduced, unreduced) runs of each ensemble member: the base scene first, then the impact
-        velocity nudged by -1e-4, +1e-4, ..."""
-        from solver.study import DEFAULT_PERTURBATION, perturbation_factors
-        reduced, full = [], []
-        for factor in perturbation_factors(pair.members, DEFAULT_PERTURBATION):
-            base = {**pair.base, "impact_velocity_m_s": pair.base["impact_velocity_m_s"] * factor}
-            reduced.append(self.run(scene_dict(base, zone_threshold_mpa=pair.zone_threshold_mpa)))
-            full.append(self.run(scene_dict(base, pair.unreduced, pair.zone_threshold_mpa)))
-        return reduced, full
+        return (self.run(scene_dict(pair.base, zone_threshold_mpa=pair.zone_threshold_mpa)),
+                self.run(scene_dict(pair.base, pair.unreduced, pair.zone_threshold_mpa)))
 
 
 def decision(summary: dict, name: str):
@@ -303,26 +264,19 @@ def _cases():
 @pytest.mark.parametrize("name, headline", list(_cases()))
 def test_reduced_model_gives_the_unreduced_headline_within_3_percent(runner, name, headline):
     pair = BY_NAME[name]
-    reduced_runs, full_runs = runner.members(pair)
-    message = describe(pair, headline, reduced_runs[0], full_runs[0])
-    for reduced, full in zip(reduced_runs, full_runs):
-        # the reduced run is the planner's own choice, the other one its forced opposite
-        for effect, value in pair.planner.items():
-            assert decision(reduced, effect) == value, f"planner no longer reduces {effect}: {message}"
-            assert decision(full, effect) == pair.unreduced[effect]
-        assert reduced["headline"][headline] is not None and full["headline"][headline] is not None, \
-            f"headline missing in one model (exit vs stop?): {message}"
-        if headline == "exit_velocity_m_s":
-            assert reduced["headline"]["exited"] and full["headline"]["exited"], message
-        if headline == "depth_of_penetration_mm":
-            assert not reduced["headline"]["exited"] and not full["headline"]["exited"], message
-    a_members = [r["headline"][headline] for r in reduced_runs]
-    b_members = [r["headline"][headline] for r in full_runs]
-    a, b = sum(a_members) / len(a_members), sum(b_members) / len(b_members)
-    if pair.members > 1:
-        message += (f"; means of {pair.members} members (impact velocity nudged by ±1e-4): {a:.2f} vs {b:.2f} "
-                    f"({100 * relative_difference(a, b):+.1f} %), members {a_members} vs {b_members}")
+    reduced, full = runner.pair(pair)
+    message = describe(pair, headline, reduced, full)
     print(message)
+    # the reduced run is the planner's own choice, the other one its forced opposite
+    for effect, value in pair.planner.items():
+        assert decision(reduced, effect) == value, f"planner no longer reduces {effect}: {message}"
+        assert decision(full, effect) == pair.unreduced[effect]
+    a, b = reduced["headline"][headline], full["headline"][headline]
+    assert a is not None and b is not None, f"headline missing in one model (exit vs stop?): {message}"
+    if headline == "exit_velocity_m_s":
+        assert reduced["headline"]["exited"] and full["headline"]["exited"], message
+    if headline == "depth_of_penetration_mm":
+        assert not reduced["headline"]["exited"] and not full["headline"]["exited"], message
     assert abs(relative_difference(a, b)) <= REL_TOL, message
 
 

@@ -18,7 +18,7 @@ def test_other_presets_say_the_gel_is_calibrated_at_standard_and_which_way_they_
     assert "shorter" in accuracy_cautions("preview", False)[0]["message"]
     for finer in ("fine", "reference"):
         assert codes(finer, False) == ["gel_calibrated_at_standard"]
-        assert "87.2–88.4 mm at fine" in accuracy_cautions(finer, False)[0]["message"]
+        assert "87.2 mm at fine" in accuracy_cautions(finer, False)[0]["message"]
 
 
 def test_a_tumbling_bullet_is_flagged_chaotic_at_preview_and_unconverged_elsewhere():
