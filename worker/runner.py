@@ -12,8 +12,8 @@ slot through a one-way pipe of messages:
     ("system", message, traceback)      anything else; the traceback is for the worker's log only
 
 If the slot's process dies (SIGKILL), the pipe breaks or the parent pid changes; the next progress
-or cancel check then ends this process at once, so an orphan never keeps computing a case that
-another worker has taken over.
+or cancel check then ends this process at once and removes its partial output, so an orphan never
+keeps computing (or leaves files of) a case that another worker has taken over.
 """
 from __future__ import annotations
 
@@ -21,6 +21,7 @@ import errno
 import importlib
 import math
 import os
+import shutil
 import signal
 import time
 import traceback
@@ -107,17 +108,25 @@ def solver_process(job_id: str, inputs: dict, out_dir: str, executor: str, threa
     def orphaned() -> bool:
         return os.getppid() != parent_pid
 
+    def abandon() -> None:
+        """End an orphan: its partial output goes with it. The attempt that took the case over removes
+        earlier attempts' folders when it succeeds, but an orphan still writing (a snapshot, a plot)
+        until its next check would leave files behind after that (seen once under load, session 19:
+        the killed worker's attempt folder was still there after the other worker's success)."""
+        shutil.rmtree(out_dir, ignore_errors=True)
+        os._exit(EXIT_ORPHANED)
+
     def send(msg) -> None:
         try:
             conn.send(msg)
         except (BrokenPipeError, ConnectionResetError, EOFError, OSError):
-            os._exit(EXIT_ORPHANED)
+            abandon()
 
     last_sent = [0.0]
 
     def progress(info: dict) -> None:
         if orphaned():
-            os._exit(EXIT_ORPHANED)
+            abandon()
         now = time.monotonic()
         fraction = info.get("fraction") if isinstance(info, dict) else None
         if now - last_sent[0] < PROGRESS_MIN_INTERVAL_S and not (fraction is not None and fraction >= 1.0):
@@ -127,7 +136,7 @@ def solver_process(job_id: str, inputs: dict, out_dir: str, executor: str, threa
 
     def should_cancel() -> bool:
         if orphaned():
-            os._exit(EXIT_ORPHANED)
+            abandon()
         return cancel_event.is_set()
 
     try:
