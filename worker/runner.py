@@ -120,7 +120,9 @@ def solver_process(job_id: str, inputs: dict, out_dir: str, executor: str, threa
         try:
             conn.send(msg)
         except (BrokenPipeError, ConnectionResetError, EOFError, OSError):
-            abandon()
+            if orphaned():
+                abandon()
+            os._exit(EXIT_ORPHANED)      # the slot is alive and closed the pipe: it settles out_dir
 
     last_sent = [0.0]
 
