@@ -340,6 +340,12 @@ class CaseRecorder:
             "energy_deposited_J": _r(float(ke[0] - ke[-1]), 2),
             "eroded_projectile_mass_fraction": _r(float(h["bullet_eroded_mass"][-1] / case.projectile.info.mass), 5),
             "max_energy_balance_error": _r(float(np.abs(h["energy_balance_error"]).max()), 5),
+            # the most energy the contact had put in (its booked energy below zero) over the initial
+            # energy: the balance counts contact work as an energy of the system (as LS-DYNA counts
+            # sliding energy), so it cannot see energy a contact creates; a perfectly plastic
+            # kinematic contact only takes energy (solver/contact/kinematic.py)
+            "contact_energy_created_fraction": _r(max(0.0, -float(h["energy_contact"].min()))
+                                                  / max(abs(sim.initial_energy * self.factor), 1e-300), 5),
             "hourglass_to_internal_energy": _r(float(h["energy_hourglass"][-1] / max(h["energy_internal"][-1], 1e-300)), 4),
             # the same against all internal work done, including what eroded elements held (booked
             # as eroded energy when they fail): the gate of issues #3/#8, as the gel's internal

@@ -77,8 +77,9 @@ def accuracy_cautions(preset: str, tumbled: bool, before_the_run: bool = False) 
         )})
     elif tumbled:
         cautions.append({"code": "tumble_not_mesh_converged", "message": (
-            f"{tumble} Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at 229.1 m/s "
-            "at standard and 355.7 m/s at fine (neck 132.5 vs 178.9 mm, 2026-12-20): the coarser mesh drags the "
-            "bullet more before it turns, so it turns earlier."
+            f"{tumble} Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at 219.5 m/s "
+            "at standard (neck 129.7 mm, 2026-12-24) and exited at 355.7 m/s at fine (neck 178.9 mm, 2026-12-20, "
+            "before a contact fix that moved standard from 229.1 m/s): the coarser mesh drags the bullet more "
+            "before it turns, so it turns earlier."
         )})
     return cautions

@@ -35,6 +35,24 @@ penetration as an offset that is not pushed out in one step -- that would fire t
 depth / dt, tens of km/s, creating energy -- but released at release_speed. The correction is
 at most the approach: the pair ends the step at rest relative to the face (a perfectly plastic
 impact), never bouncing.
+
+A projectile node held that way for most of its depth (offset > HELD_DEPTH_SHARE of it) is inside
+the element behind the face; its pair's force is capped at what the pair alone would need to stop
+this step's approach (row 17, the cap). Without the cap such a pair pushed the face from inside,
+against the other pass (the element's nodes held off the projectile's faces), and where the two
+disagree -- coarse or warped gel faces straddling the bullet's surface -- the sweeps' forces grew to
+1e5-1e6 N and threw gel nodes off at 1-3.4 km/s. Hard case oblique_45 (7N6 at 918 m/s, 45 degrees,
+full block, where the shot line leaves the refined column for 3-4 mm cells; full-model figures):
+the booked contact energy fell to -363 J against an initial 1437 J, i.e. the contact created a
+quarter of the initial energy, which the balance cannot see (it counts contact work as an energy of
+the system, as LS-DYNA counts sliding energy), and the balance error reached 2.9 %. Over steps
+150-330 of that run without subcycling (half model) the held projectile pairs' forces did +1890 J
+of work, the other projectile pairs -956 J, the target pairs +32 J. With the cap the contact only
+takes energy (at least +2.3 J, 357 J at the exit) and the balance error is 0.25 % (session 20).
+Dropping the held pairs instead (no force at all) did as well there but let the 7N6's tip into
+live gel on the short-block hard case (0.32 of the element, gate 0.2) and slowed the 40 mm
+quarter-model 7N6 from 849 to 812 m/s: the held pairs carry the nose's load through faces that
+erosion exposes; only the part other pairs pile on them is cut.
 """
 import numba
 import numpy as np
@@ -44,6 +62,7 @@ from solver.contact.pairs import H_COUNTER, H_MEMORY, H_RELEASE, S_OFFSET, S_SCR
 SWEEPS = 100                # most projected Jacobi sweeps per step
 CLEANUP_SWEEPS = 4          # sequential sweeps after them
 SWEEP_TOLERANCE = 1e-3      # stop when no pair's remaining penetration changed by this x its face size
+HELD_DEPTH_SHARE = 0.5      # a projectile pair holding more of its depth than this as offset has its force capped
 
 
 @numba.njit(inline="always", cache=True)
@@ -158,6 +177,11 @@ def solve_pairs(x, xp, v, mass, constrained, face_nodes, pairs, n_pairs, n_proje
         row[13] = offset
         row[14] = 0.0                                   # force (the sweeps' unknown)
         row[12] = compliance * coef                     # (the master-rigid flag is not needed past here)
+        row[17] = 1e300                                 # most force the sweeps may give the pair
+        if i < n_projectile_pairs and offset > HELD_DEPTH_SHARE * depth and row[12] > 0.0:
+            # a projectile node inside the element behind the face: no more than it needs alone
+            # to stop this step's approach (module text)
+            row[17] = max(depth - offset, 0.0) / row[12]
     # ---- projected Jacobi sweeps on the pairs' end-of-step penetrations: every pair's update
     # from the same state, so that the result does not depend on the pairs' order (a sequential,
     # Gauss-Seidel sweep favours the pairs it visits first and pushed a centred ball sideways in
@@ -187,7 +211,7 @@ def solve_pairs(x, xp, v, mass, constrained, face_nodes, pairs, n_pairs, n_proje
             nx = row[7]; ny = row[8]; nz = row[9]
             gained = _separation_gained(row, s, f, nx, ny, nz, face_nodes, disp)
             remaining = row[6] - row[13] - gained
-            force = max(0.0, row[14] + row[15] * remaining / row[12])
+            force = min(max(0.0, row[14] + row[15] * remaining / row[12]), row[17])
             row[16] = force - row[14]
             worst = max(worst, abs(row[16]) * row[12] / row[11])
         for i in range(n_pairs):
@@ -215,7 +239,7 @@ def solve_pairs(x, xp, v, mass, constrained, face_nodes, pairs, n_pairs, n_proje
             nx = row[7]; ny = row[8]; nz = row[9]
             gained = _separation_gained(row, s, f, nx, ny, nz, face_nodes, disp)
             remaining = row[6] - row[13] - gained
-            force = max(0.0, row[14] + remaining / row[12])
+            force = min(max(0.0, row[14] + remaining / row[12]), row[17])
             change = force - row[14]
             if change == 0.0:
                 continue

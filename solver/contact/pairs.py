@@ -277,8 +277,8 @@ def collect_pairs(x, mass, face_nodes, face_sign, masters, n_masters, slaves, n_
     return n_pairs
 
 
-N_PAIR_COLUMNS = 17   # slave, face, w0..w3, depth, nx, ny, nz, m_eff, size, master rigid (then the
-                      # compliance), offset, force, relaxation, pending force change (kinematic.py)
+N_PAIR_COLUMNS = 18   # slave, face, w0..w3, depth, nx, ny, nz, m_eff, size, master rigid (then the
+                      # compliance), offset, force, relaxation, pending force change, force cap (kinematic.py)
 
 
 # node contact state, one row per node plus a header row (state[-1]):

@@ -47,6 +47,10 @@ def _health(prefix: str, summary: dict) -> list[VerifyResult]:
               f"{summary['timings']['steps']} steps")
     return [
         _below(f"{prefix}-energy-balance", h["max_energy_balance_error"], 0.02, "|balance error|", detail=detail),
+        # the balance books contact work as an energy of the system, so energy the contact creates
+        # is measured on its own, against the balance's 2 % (solver/case_recorder.py)
+        _below(f"{prefix}-contact-energy", h["contact_energy_created_fraction"], 0.02,
+               "contact-created / initial energy", detail=detail),
         _below(f"{prefix}-hourglass", h["hourglass_to_internal_work"], 0.10, "hourglass / internal work",
                detail=detail),
         _below(f"{prefix}-penetration", h["max_penetration_to_element_size"], 0.20, "depth / element size",

@@ -220,6 +220,7 @@ def health(run: HardRun) -> dict:
         "wall_s": round(run.wall_s, 1), "loop_s": round(run.summary["timings"]["time_loop_s"], 1),
         "sim_time_ms": round(run.sim.time * 1e3, 4),
         "balance_error": h["max_energy_balance_error"],
+        "contact_energy_created": h["contact_energy_created_fraction"],
         # the "hourglass energy under 10 % of internal energy" is gated against all internal
         # work done (live + eroded internal energy): the gel's internal energy lives mostly in the
         # channel elements that erode (headline hourglass_to_internal_work, case_recorder.py)

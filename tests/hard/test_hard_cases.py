@@ -19,6 +19,7 @@ import numba
 import numpy as np
 import pytest
 
+from solver.case_recorder import SYMMETRY_FACTOR
 from hard_cases import (BY_NAME, CASES, MAX_BALANCE_ERROR, MAX_HOURGLASS_FRACTION, MAX_PENETRATION_RATIO,
                         MIN_DT_FRACTION, health, max_edge_aspect, nonfinite_arrays, run_hard)
 
@@ -49,6 +50,10 @@ KNOWN_FAILURES: dict[tuple[str, str, str], str] = {
     # 15 % (378 s) once the gel's crush erosion stopped a crushed cell from collapsing the step (watchdog
     # at 12 us before); spinning 0.020 / 0.117 / 0.63 % / 14 % (865 s) once the contact's master-face grid
     # grew its cell instead of overflowing; side-on (session 6) 0.028 / 0.086 / 0.41 % / 22 %
+    # Session 20, all eight full variants (2 threads, README "Hard cases"), with the contact's cap on held
+    # projectile pairs (solver/contact/kinematic.py) and the contact-energy gate: every gate passes; the
+    # contact created nothing in any. Before the cap oblique_45 full missed the balance gate (2.9 %) and its
+    # contact had created 25 % of the initial energy
 }
 # thread checks in the default suite: a rigid bullet in a full 3D model (spin, contact, rigid
 # body) and a deformable one (metal plasticity, thousands of steps)
@@ -99,6 +104,19 @@ def test_energy_balance_error_below_2_percent(run):
     worst = run.summary["headline"]["max_energy_balance_error"]
     assert np.abs(run.histories["energy_balance_error"]).max() == pytest.approx(worst, abs=1e-5)
     assert worst < MAX_BALANCE_ERROR, f"energy balance error {worst:.2%}"
+
+
+@_parametrize("contact_energy")
+def test_contact_creates_at_most_2_percent_of_the_energy(run):
+    # the balance books contact work as an energy of the system (LS-DYNA's sliding energy), so it
+    # cannot see energy the contact creates: measured on its own against the balance's 2 %. The
+    # oblique full variant's contact created 25 % of the initial energy (booked contact energy
+    # -363 J of 1437 J) until session 20 (solver/contact/kinematic.py, HELD_DEPTH_SHARE)
+    created = run.summary["headline"]["contact_energy_created_fraction"]
+    booked = run.histories["energy_contact"]             # full-model figures
+    initial = run.sim.initial_energy * SYMMETRY_FACTOR[run.case_model.symmetry]
+    assert created == pytest.approx(max(0.0, -booked.min()) / abs(initial), abs=1e-5)
+    assert created < MAX_BALANCE_ERROR, f"the contact created {created:.2%} of the initial energy"
 
 
 @_parametrize("hourglass")

@@ -92,12 +92,24 @@ class Pair:
     headlines: tuple[str, ...]
     max_work_ratio: float = 1.0   # bound on (elements x steps) reduced / unreduced
     zone_threshold_mpa: float = ZONE_THRESHOLD_MPA
+    members: int = 1              # runs per side, the impact velocity nudged (ENSEMBLE_MEMBERS)
 
+
+# The BB pairs compare the means of ENSEMBLE_MEMBERS runs per side, the impact velocity nudged by
+# ±1e-4 (solver.study.perturbation_factors, as `woundsim study accuracy --repeats`): at preview one
+# BB run's exit velocity moved by 1.7-3.8 % under such a nudge (session 19, 5 members each: quarter
+# model 70.9-72.6 m/s, full model 66.7-69.3, quarter on the tensor mesh 69.5-70.9), as much as the 3 %
+# tolerance, so a single pair passed or missed by the luck of one member (quarter-bb passed at +2.6 %
+# with 71.9 vs 70.1 m/s, the top of the full model's range; its means differed by +5.2 %). Session 20
+# (the contact's cap on held projectile pairs): the quarter model's members 71.9 / 72.9 / 72.3 m/s, the
+# full model's 70.6 / 70.9 / 70.7. The 7N6 pairs (no tumble in their 40 mm blocks) are single runs.
+ENSEMBLE_MEMBERS = 3
 
 PAIRS = (
     Pair("quarter-bb", "quarter model (BB 179.8 m/s, 30 mm block)", BB_CALIBRATION,
          {"model_extent": "quarter"}, {"model_extent": "full"},
-         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm"), QUARTER_MAX_WORK_RATIO),
+         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm"), QUARTER_MAX_WORK_RATIO,
+         members=ENSEMBLE_MEMBERS),
     Pair("quarter-7n6", "quarter model (7N6 918 m/s, 40 mm block)", N7N6_918,
          {"model_extent": "quarter"}, {"model_extent": "full"},
          ("exit_velocity_m_s", "max_stressed_zone_diameter_mm"), QUARTER_MAX_WORK_RATIO),
@@ -106,16 +118,17 @@ PAIRS = (
          ("exit_velocity_m_s", "max_stressed_zone_diameter_mm")),
     Pair("rigid-bb", "rigid projectile (steel BB 179.8 m/s, quarter)", BB_CALIBRATION,
          {"rigid_projectile": True}, {"rigid_projectile": False},
-         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm")),
+         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm"), members=ENSEMBLE_MEMBERS),
     Pair("linear-eos-bb-20", "linear EOS (BB 20 m/s, stops inside)", BB_20,
          {"shock_eos": False}, {"shock_eos": True},
-         ("depth_of_penetration_mm", "max_stressed_zone_diameter_mm"), zone_threshold_mpa=SCENE_DEFAULT_ZONE_MPA),
+         ("depth_of_penetration_mm", "max_stressed_zone_diameter_mm"), zone_threshold_mpa=SCENE_DEFAULT_ZONE_MPA,
+         members=ENSEMBLE_MEMBERS),
     Pair("far-field-7n6", "coarser far-field cells (7N6 918 m/s, 40 mm block, quarter)", N7N6_918,
          {"far_field_coarsening": True}, {"far_field_coarsening": False},
          ("exit_velocity_m_s", "max_stressed_zone_diameter_mm")),
     Pair("far-field-bb", "coarser far-field cells (BB 179.8 m/s, 30 mm block, quarter)", BB_CALIBRATION,
          {"far_field_coarsening": True}, {"far_field_coarsening": False},
-         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm")),
+         ("exit_velocity_m_s", "max_stressed_zone_diameter_mm"), members=ENSEMBLE_MEMBERS),
 )
 BY_NAME = {p.name: p for p in PAIRS}
 
@@ -126,9 +139,25 @@ BY_NAME = {p.name: p for p in PAIRS}
 # largest centroid radius): quarter-bb exit +4.0 -> +2.1 % and linear-eos-bb-20 zone +19.6 -> +2.9 %
 # now pass (their marks went), rigid-bb zone +8.9 -> +4.4 %. Session 10: every scene here runs with
 # the far field coarsened (the planner's default; the far-field pairs compare it with the tensor mesh).
+# Session 20: the BB pairs compare ensemble means (ENSEMBLE_MEMBERS). linear-eos-bb-20's zone, a strict
+# miss since session 17 (15.5 vs 16.3 mm, -4.9 %, one member each, round-off), is -2.3 % on the means
+# (15.63 vs 16.00 mm; members 15.5 / 15.5 / 15.9 vs 16.3 / 15.8 / 15.9) and passes; quarter-bb's exit
+# velocity, which missed on the means before the contact's cap (+5.2 %), passes (+2.3 %), its zone
+# misses (-3.9 %).
 KNOWN_MISSES: dict[tuple[str, str], str] = {
+    ("quarter-bb", "max_stressed_zone_diameter_mm"):
+        "measured means of 3 members 27.07 mm quarter vs 28.17 mm full (-3.9 %; members 27.0 / 27.3 / 26.9 vs "
+        "27.9 / 27.9 / 28.7, session 20, with the contact's cap on held projectile pairs, solver/contact/kinematic.py; "
+        "the exit velocities of this pair now agree, +2.3 %: 72.37 vs 70.73 m/s, members 71.9 / 72.9 / 72.3 vs "
+        "70.6 / 70.9 / 70.7, where before the cap the full model's ball drifted 0.06-0.19 mm off the axis and "
+        "lost 3-4 m/s more, 70.1 / 68.5 / 67.9 m/s, +5.2 %, and the single pair passed at +2.6 % on its top member). "
+        "Session 19 (before the cap): 27.03 vs 28.37 mm (-4.7 %; 26.9 / 26.9 / 27.3 vs 28.7 / 28.3 / 28.1, with the "
+        "reverted failing-cell step)",
     ("quarter-7n6", "max_stressed_zone_diameter_mm"):
-        "measured 52.2 mm quarter vs 58.5 mm full (-10.8 %; exit 849.2 vs 839.8 m/s, +1.1 %; the same in session 18, "
+        "measured 52.2 mm quarter vs 59.0 mm full (-11.5 %; exit 843.3 vs 843.0 m/s, +0.0 %; session 20, the "
+        "contact's cap on held projectile pairs); session 19 (the reverted failing-cell step): 51.3 vs 58.0 mm "
+        "(-11.6 %; exit 849.3 vs 837.2 m/s); before: "
+        "52.2 mm quarter vs 58.5 mm full (-10.8 %; exit 849.2 vs 839.8 m/s, +1.1 %; the same in session 18, "
         "when the zone histories were compared: within 3.3 % up to the exit at 0.075 ms, 42.7 vs 44.1 mm, and 50.6 vs "
         "53.8 mm at 0.100 ms; the full model's then jumps to 58.3 mm in the last 4 us of the run, 30 us after the exit, "
         "while its edge, 27-29 mm from the line, crosses the 6-8 mm cells towards the 40 mm half-width: the zone "
@@ -139,8 +168,10 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "hourglass control too: 42.2 vs 43.7, -3.4 %); the largest-centroid measure gave -2.3 %; the full model's "
         "bullet does not stay on the axis after exit",
     ("rigid-bb", "exit_velocity_m_s"):
-        "measured 71.9 m/s rigid vs 75.5 m/s deformable (-4.8 %) with the calibrated gel of session 16 (session 17; "
-        "the same in session 18). Session 18 (the comment above test_rigid_ball_gives_the_deformable_balls_headline_"
+        "measured means of 3 members 72.37 m/s rigid vs 75.87 m/s deformable (-4.6 %; members 71.9 / 72.9 / 72.3 vs "
+        "75.4 / 77.0 / 75.2, session 20, the contact's cap on held projectile pairs; session 19, with the reverted "
+        "failing-cell step: 71.53 vs 75.90, -5.8 %). Before: 71.9 m/s rigid vs 75.5 m/s deformable (-4.8 %) with the calibrated "
+        "gel of session 16 (session 17; the same in session 18). Session 18 (the comment above test_rigid_ball_gives_the_deformable_balls_headline_"
         "within_3_percent_at_fine) ran the pair on finer meshes of the gel and of the ball. The gap is a "
         "discretisation error of the contact between the ball's facets and the gel's cells, on both sides: it "
         "closes to 0.1-1.6 % once the ball's cells are no larger than the gel's, or the gel is at `fine`. At "
@@ -157,17 +188,12 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "one (whole body, at exit; bullet kinetic energy 1.187 vs 1.318 J), the rigid pairs resolving each "
         "penetration on the gel node alone where the deformable ones share it with the ball's surface nodes",
     ("rigid-bb", "max_stressed_zone_diameter_mm"):
-        "measured 27.0 mm rigid vs 25.8 mm deformable (+4.7 %, calibrated gel, zone at 0.72 MPa, sessions 17 and 18; "
+        "measured means of 3 members 27.07 mm rigid vs 25.60 mm deformable (+5.7 %; members 27.0 / 27.3 / 26.9 vs "
+        "25.8 / 25.5 / 25.5, session 20; 27.03 vs 25.60 mm in session 19); before: "
+        "27.0 mm rigid vs 25.8 mm deformable (+4.7 %, calibrated gel, zone at 0.72 MPa, sessions 17 and 18; "
         "at `fine` 20.2 vs 20.2 mm, see test_rigid_ball_gives_the_deformable_balls_headline_within_3_percent_at_fine); "
         "before: 26.0 mm rigid vs 24.8 mm deformable (+4.8 %, sessions 12 and 13; 24.9 and +4.4 % in session 10): "
         "see the exit velocity of this pair",
-    ("linear-eos-bb-20", "max_stressed_zone_diameter_mm"):
-        "measured 15.5 mm linear EOS vs 16.3 mm shock EOS (-4.9 %, calibrated gel of session 16, session 17; depth "
-        "4.0 vs 3.9 mm); before: 10.7 mm linear EOS vs 10.3 mm shock EOS (+3.9 %, session 13; 10.6 vs 10.3, +2.9 %, a pass, in "
-        "session 12): the same physics, the kernels rebuilt after an edit of the subcycled path (solver/kernels/"
-        "subcycle.py snapshots), so the fast-math code of the plain path rounds differently; 0.4 mm is a quarter of "
-        "the 1.5 mm preview cell, and this crawling 20 m/s ball's zone edge follows round-off by that much (the full-"
-        "model BB at 179.8 m/s moved 80.1 -> 79.5 m/s with the same rebuild, every quarter-model shot stayed bitwise)",
 }
 # The cost test's misses. The 20 m/s BB's stop depth (the first sample below 5 m/s while it crawls,
 # its speed ringing by +-0.5 m/s) once flipped between 5.4 mm (806 or 942 steps) and 5.6 mm: the
@@ -204,8 +230,20 @@ class Runner:
         return self.cache[key]
 
     def pair(self, pair: Pair) -> tuple[dict, dict]:
-        return (self.run(scene_dict(pair.base, zone_threshold_mpa=pair.zone_threshold_mpa)),
-                self.run(scene_dict(pair.base, pair.unreduced, pair.zone_threshold_mpa)))
+        """(reduced, unreduced) runs of the pair's base scene (the ensemble's first members)."""
+        reduced, full = self.members(pair)
+        return reduced[0], full[0]
+
+    def members(self, pair: Pair) -> tuple[list[dict], list[dict]]:
+        """(reduced, unreduced) runs of each ensemble member: the base scene first, then the impact
+        velocity nudged by -1e-4, +1e-4, ..."""
+        from solver.study import DEFAULT_PERTURBATION, perturbation_factors
+        reduced, full = [], []
+        for factor in perturbation_factors(pair.members, DEFAULT_PERTURBATION):
+            base = {**pair.base, "impact_velocity_m_s": pair.base["impact_velocity_m_s"] * factor}
+            reduced.append(self.run(scene_dict(base, zone_threshold_mpa=pair.zone_threshold_mpa)))
+            full.append(self.run(scene_dict(base, pair.unreduced, pair.zone_threshold_mpa)))
+        return reduced, full
 
 
 def decision(summary: dict, name: str):
@@ -264,19 +302,26 @@ def _cases():
 @pytest.mark.parametrize("name, headline", list(_cases()))
 def test_reduced_model_gives_the_unreduced_headline_within_3_percent(runner, name, headline):
     pair = BY_NAME[name]
-    reduced, full = runner.pair(pair)
-    message = describe(pair, headline, reduced, full)
+    reduced_runs, full_runs = runner.members(pair)
+    message = describe(pair, headline, reduced_runs[0], full_runs[0])
+    for reduced, full in zip(reduced_runs, full_runs):
+        # the reduced run is the planner's own choice, the other one its forced opposite
+        for effect, value in pair.planner.items():
+            assert decision(reduced, effect) == value, f"planner no longer reduces {effect}: {message}"
+            assert decision(full, effect) == pair.unreduced[effect]
+        assert reduced["headline"][headline] is not None and full["headline"][headline] is not None, \
+            f"headline missing in one model (exit vs stop?): {message}"
+        if headline == "exit_velocity_m_s":
+            assert reduced["headline"]["exited"] and full["headline"]["exited"], message
+        if headline == "depth_of_penetration_mm":
+            assert not reduced["headline"]["exited"] and not full["headline"]["exited"], message
+    a_members = [r["headline"][headline] for r in reduced_runs]
+    b_members = [r["headline"][headline] for r in full_runs]
+    a, b = sum(a_members) / len(a_members), sum(b_members) / len(b_members)
+    if pair.members > 1:
+        message += (f"; means of {pair.members} members (impact velocity nudged by ±1e-4): {a:.2f} vs {b:.2f} "
+                    f"({100 * relative_difference(a, b):+.1f} %), members {a_members} vs {b_members}")
     print(message)
-    # the reduced run is the planner's own choice, the other one its forced opposite
-    for effect, value in pair.planner.items():
-        assert decision(reduced, effect) == value, f"planner no longer reduces {effect}: {message}"
-        assert decision(full, effect) == pair.unreduced[effect]
-    a, b = reduced["headline"][headline], full["headline"][headline]
-    assert a is not None and b is not None, f"headline missing in one model (exit vs stop?): {message}"
-    if headline == "exit_velocity_m_s":
-        assert reduced["headline"]["exited"] and full["headline"]["exited"], message
-    if headline == "depth_of_penetration_mm":
-        assert not reduced["headline"]["exited"] and not full["headline"]["exited"], message
     assert abs(relative_difference(a, b)) <= REL_TOL, message
 
 

@@ -92,3 +92,56 @@ def test_the_candidate_list_of_faces_finds_what_a_scan_of_every_step_finds():
     assert np.array_equal(scan_model.v, listed_model.v)
     assert np.array_equal(scan_model.alive, listed_model.alive)
     assert listed_model.v[case.contact.projectile_nodes, 2].max() < 917.0   # the bullet was slowed: contact acted
+
+
+def _held_pair_against_a_target_pair():
+    """A rigid projectile node P held 0.2 mm behind a gel face F0 (its offset carries the whole depth:
+    it came in while F0 was off) and a gel node of F0, node 0, driven 0.1 mm into a rigid projectile
+    face F1 this step: the target pair lifts node 0 towards P's side, which deepens P behind F0.
+    The two constraints can only both hold if F0's other nodes are thrown away from P (solver/
+    contact/kinematic.py, HELD_DEPTH_SHARE). Returns (forces on the nodes, pair rows)."""
+    from solver.contact.kinematic import solve_pairs
+    from solver.contact.pairs import N_PAIR_COLUMNS, new_contact_state
+    mm = 1e-3
+    x = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0],                # F0, gel, outward +z
+                  [0.5, 0.5, -0.2],                                          # P, rigid, behind F0
+                  [-0.5, -0.5, 0.1], [0.5, -0.5, 0.1], [0.5, 0.5, 0.1], [-0.5, 0.5, 0.1]]) * mm   # F1, rigid
+    xp = x.copy()
+    xp[0, 2] -= 0.1 * mm                          # node 0's free motion over the step: into F1
+    n = x.shape[0]
+    mass = np.full(n, 1e-6)
+    constrained = np.zeros(n, np.uint8)
+    constrained[4:] = 8                           # rigid-body nodes
+    face_nodes = np.zeros((2, 12), np.int32)
+    face_nodes[0, :4] = (0, 1, 2, 3)
+    face_nodes[1, :4] = (5, 6, 7, 8)
+    pairs = np.zeros((2, N_PAIR_COLUMNS))
+    # P against F0 at its centre: depth on the predicted positions (F0's centre moved 0.025 mm down)
+    pairs[0, :12] = (4, 0, 0.25, 0.25, 0.25, 0.25, 0.175 * mm, 0, 0, 1, 1e-6, 1 * mm)
+    # node 0 against F1 at a corner's centre: 0.2 mm deep on the predicted positions, 0.1 of it this step
+    pairs[1, :12] = (0, 1, 0.25, 0.25, 0.25, 0.25, 0.2 * mm, 0, 0, 1, 1e-6, 1 * mm)
+    state = new_contact_state(n, 1.0, 4)
+    f_ext = np.zeros((n, 3))
+    dt = 1e-7
+    solve_pairs(x, xp, np.zeros((n, 3)), mass, constrained, face_nodes, pairs, 2, 1, 0.0, dt, dt, state,
+                np.zeros((n, 3)), f_ext, np.zeros(n, np.int64), 0, np.zeros(n, np.uint8), np.zeros(4))
+    return f_ext, pairs, mass, dt
+
+
+def test_a_projectile_node_inside_an_element_does_not_throw_its_face_off():
+    """Hard case oblique_45 (full): such held pairs, pushed against by the target pairs on the nodes
+    they share, did +1890 J of work over 180 steps and the contact created a quarter of the initial
+    energy. The held pair's force is capped at what it alone needs (the release over the step), so
+    the target pair gets its way and F0's other nodes take next to nothing."""
+    f_ext, pairs, mass, dt = _held_pair_against_a_target_pair()
+    held_force, target_force = pairs[0, 14], pairs[1, 14]
+    # alone, the held pair would move F0's centre by the release of 1 m/s over the step
+    alone = 1.0 * dt / pairs[0, 12]
+    assert 0.0 <= held_force <= alone * (1 + 1e-12)
+    # the target pair undoes node 0's approach of 0.1 mm (F = m d / dt^2, here 1e4 N) ...
+    assert target_force == pytest.approx(1e-6 * 0.1e-3 / dt ** 2, rel=0.02)
+    # ... and F0's other nodes, pushed by the held pair only, pick up its release speed (1 m/s) and no
+    # more: without the cap the two constraints hold together only with the held pair at 1.34e4 N,
+    # which throws them off at 335 m/s (F0 >= F1 + 40 N, F1 = 10 010 N + F0 / 4)
+    speed_gained = np.abs(f_ext[1:4, 2]) * dt / mass[1:4]
+    assert speed_gained.max() <= 1.0 + 1e-9
