@@ -32,10 +32,15 @@ RECORDED = [
                  marks=_miss("BB standard, calibrated gel: 12 432 steps to rest at 1.373 ms, 15 830 predicted (+27 %): "
                              "the model thins the 0.375 mm leftover cell, not the 0.5625 mm core")),
     ("7n6_918.yaml", "preview", "half", 0.8613e-3, 3024),
-    pytest.param("7n6_918.yaml", "preview", "half", 2.1142e-3, 5960,
-                 marks=_miss("7N6 preview to its exit at 2.11 ms, calibrated gel: 5 960 steps, 7 245 predicted "
-                             "(+22 %): the tumbling bullet's slow exit phase")),
+    pytest.param("7n6_918.yaml", "preview", "half", 1.9410e-3, 5612,
+                 marks=_miss("7N6 preview to its exit at 1.94 ms: 5 612 steps, 6 706 predicted (+19.5 %; session 20, "
+                             "with the contact's cap on held projectile pairs; before it 5 960 steps to 2.11 ms, 7 245 "
+                             "predicted, +22 %): the tumbling bullet's slow exit phase")),
 ]
+# Session 20 (the contact's cap on held projectile pairs, solver/contact/kinematic.py): the BB preview row
+# re-run gives the same 2 896 steps (the quarter-model rigid BB did not change); the 7N6 row to its exit was
+# re-recorded (`woundsim run examples/7n6_918.yaml --preset preview`, 1 thread); the BB standard (12 332
+# steps in `woundsim verify --slow`, end time not kept) and the 7N6 cut at 0.86 ms were not re-run.
 
 
 def _scene(name):
