@@ -231,15 +231,15 @@ class Runner:
 
     def pair(self, pair: Pair) -> tuple[dict, dict]:
         """(reduced, unreduced) runs of the pair's base scene (the ensemble's first members)."""
-        reduced, full = self.members(pair)
+        reduced, full = self.members(pair, 1)
         return reduced[0], full[0]
 
-    def members(self, pair: Pair) -> tuple[list[dict], list[dict]]:
-        """(reduced, unreduced) runs of each ensemble member: the base scene first, then the impact
-        velocity nudged by -1e-4, +1e-4, ..."""
+    def members(self, pair: Pair, count: int | None = None) -> tuple[list[dict], list[dict]]:
+        """(reduced, unreduced) runs of the first `count` ensemble members (default: all of the
+        pair's): the base scene first, then the impact velocity nudged by -1e-4, +1e-4, ..."""
         from solver.study import DEFAULT_PERTURBATION, perturbation_factors
         reduced, full = [], []
-        for factor in perturbation_factors(pair.members, DEFAULT_PERTURBATION):
+        for factor in perturbation_factors(count or pair.members, DEFAULT_PERTURBATION):
             base = {**pair.base, "impact_velocity_m_s": pair.base["impact_velocity_m_s"] * factor}
             reduced.append(self.run(scene_dict(base, zone_threshold_mpa=pair.zone_threshold_mpa)))
             full.append(self.run(scene_dict(base, pair.unreduced, pair.zone_threshold_mpa)))
