@@ -10,8 +10,11 @@ crushed below Material.erosion_volume_ratio of its volume (past the shock EOS's 
 inverted one die at once; for the others the stress is not removed at once:
 it is scaled by a factor that starts at 0.8 and is multiplied by 0.8 every cycle until it drops
 below 0.1 (about 10 cycles), as OpenRadioss does for failed solids (fail_johnson.F, Ifail_so=1),
-which avoids the force shock of instant deletion. The internal energy it holds when it dies is
-booked as eroded energy by the audit.
+which avoids the force shock of instant deletion. A failing cell's step is its live step over
+sqrt(factor) (failing_element_time_step), so it no longer holds the whole model's step down; it
+is updated every fine step (solver/kernels/subcycle.py) and its ramp takes one factor 0.8 per
+cycle, whatever the cycle's length. The internal energy it holds when it dies is booked as
+eroded energy by the audit.
 
 Its nodes keep their mass (as in LS-DYNA and Radioss), except where a deformable projectile sheds
 it (shed_eroded_mass): an eroded lead or jacket element is a fragment that flies off, and its mass
@@ -44,6 +47,34 @@ def next_alive_factor(alive, plastic_strain, critical_strain):
     if alive < DEAD_BELOW:
         return 0.0
     return alive
+
+
+@numba.njit(inline="always", fastmath=FASTMATH, cache=True)
+def failing_element_time_step(dt_e, factor):
+    """Stable time step of an element whose whole force is scaled by its stress factor (0 < factor <= 1).
+
+    A failing element's forces are factor x its stress and bulk viscosity (its hourglass forces are
+    off), so its stiffness and its viscous damping both scale by the factor while the nodal masses
+    stay: its highest frequency falls by sqrt(factor), and the damped limit
+    dt = L / (q + sqrt(q^2 + c^2)) (Belytschko, Liu & Moran 2000, eq. 6.3.24 with the bulk viscosity)
+    holds with c and q both scaled by sqrt(factor), i.e. dt_e / sqrt(factor). The factor only falls
+    during the ramp, so the step taken next is safe for the next cycle's smaller force too.
+    Without it the cells crushed ahead of a fast nose, each failing over ~10 cycles, set the step
+    of the whole model: 7N6 at 918 m/s, standard, first 80 us, every 2 us: the element setting the
+    step was a failing one (factor 0.1-0.8, V/V0 0.7-0.9, up to 5.5 GPa) in 31 of 38 samples
+    (session 19; README "Speed").
+
+    The ramp still takes one factor RAMP per cycle, so with the longer cycles a dying cell fades over
+    a little more time than when it set the step. Tried and dropped (session 21): a ramp of one RAMP
+    per own live step spanned, which keeps its duration in time but kills a crushed cell (its live
+    step short) within a cycle or two, the force shock the ramp is for: the graded hard case
+    (graded_ar10 full, 7N6 at 918 m/s nose first, subcycled) then exited at 383 instead of 513 m/s
+    with the tip 0.32 of a cell inside an intact axis cell. Session 19's reason for it, the
+    subcycled quarter 7N6 and the full-model BB losing 4-6 % (before the contact's cap on held
+    projectile pairs), no longer holds: their effect pairs pass without it."""
+    if factor < ALIVE:
+        return dt_e / np.sqrt(factor)
+    return dt_e
 
 
 @numba.njit(inline="always", fastmath=FASTMATH, cache=True)

@@ -157,11 +157,17 @@ def channel_thinning(scene: Scene) -> float:
 
 def stable_time_step(scene: Scene, preset_name: str, rigid: bool, finest: float, speed: float | None = None) -> float:
     """Time step [s] while the projectile moves at `speed` (default: the impact velocity);
-    finest: the smallest gel cell of the mesh [m] (estimate_elements)."""
+    finest: the smallest gel cell of the mesh [m] (estimate_elements).
+
+    The cells the projectile thins are those along the shot line, the preset's fine size; the
+    smallest cell of the mesh is often a leftover elsewhere (the last z cells at the back of the
+    block: 0.375 mm at the BB's standard against its 0.5625 mm core, 1.335 against 1.87 mm at the
+    7N6's preview), which the projectile never thins and which limits the step only at its own size."""
     preset = PRESETS[preset_name]
     info = scene.projectile_info()
     v = scene.impact_velocity_m_s if speed is None else speed
-    cell = finest * channel_thinning(scene)
+    channel = gel_mesh_parameters(scene, preset)["fine_size"]
+    cell = min(channel * channel_thinning(scene), finest)
     shock_speed = GEL_C0 + GEL_S * 0.5 * v               # compressed gel near the nose
     dt = preset.time_step_safety * cell / shock_speed
     if v > 0.0:
@@ -169,7 +175,7 @@ def stable_time_step(scene: Scene, preset_name: str, rigid: bool, finest: float,
         # solver/contact/step.py), not on the thinned cells: with the thinned size the model put the
         # 7N6 preview's first 0.3 ms at 166 ns steps, where the run took 270-350 ns (gel-limited,
         # contact limit 520 ns; session 6)
-        dt = min(dt, CONTACT_STEP_FRACTION * finest / v)
+        dt = min(dt, CONTACT_STEP_FRACTION * channel / v)
     if not rigid:
         size = info.diameter / (2.0 * preset.projectile_elements_per_radius) * 0.3   # thin jacket and nose
         dt = min(dt, preset.time_step_safety * size / STEEL_WAVE_SPEED)

@@ -21,7 +21,7 @@ import numpy as np
 import numba
 from numba import prange
 
-from solver.erosion import FIRST_RAMP, next_alive_factor
+from solver.erosion import FIRST_RAMP, failing_element_time_step, next_alive_factor
 from solver.kernels.hex8 import (FASTMATH, characteristic_length, hourglass_spring_stiffness, rotate_hourglass_springs,
                                  viscous_hourglass, volume_gradients)
 from solver.kernels.hex8_selective import selective_reduced_range
@@ -269,6 +269,7 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
                     element_forces[e, a, 0] = 0.0; element_forces[e, a, 1] = 0.0; element_forces[e, a, 2] = 0.0
                 continue
             alive[e] = factor
+            dt_e = failing_element_time_step(dt_e, factor)
             if subcycling:
                 elem_dt_stable[e] = dt_e
                 # stored here, not where dte is read: the early store cost the subcycled pass more

@@ -38,7 +38,7 @@ import math
 import numpy as np
 import numba
 
-from solver.erosion import ALIVE, FIRST_RAMP, cockcroft_latham_increment, next_alive_factor
+from solver.erosion import ALIVE, FIRST_RAMP, cockcroft_latham_increment, failing_element_time_step, next_alive_factor
 from solver.kernels.hex8 import FASTMATH, characteristic_length, volume_gradients
 from solver.kernels.scratch import stack_array_3x8
 from solver.materials import params as P
@@ -324,7 +324,7 @@ def selective_reduced_element(e, slot, xe, ve, b, volume, mi, mp, vol0, vol, dev
         element_forces[e, a, 0] = factor * (pq * b[0, a] - f_dev[0, a])
         element_forces[e, a, 1] = factor * (pq * b[1, a] - f_dev[1, a])
         element_forces[e, a, 2] = factor * (pq * b[2, a] - f_dev[2, a])
-    return factor, dt_e
+    return factor, failing_element_time_step(dt_e, factor)
 
 
 @numba.njit(fastmath=FASTMATH, cache=True)

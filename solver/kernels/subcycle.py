@@ -38,8 +38,8 @@ Yen & Mullen 1979 ("Mixed methods for time integration", CMAME 17/18) as LS-DYNA
   within its own Courant limit, and the margin leaves room for its step to shrink before its
   next update (levels taken from the step of the last update let the compression wave ahead of
   the bullet pull the fine step down: 14 % more steps on the 7N6 preview).
-Selective-reduced (metal) elements stay at level 0. The run only stops at the end of a major
-cycle (or anywhere in a cycle whose elements are all at level 0), where all nodes are
+Selective-reduced (metal) elements and failing cells stay at level 0. The run only stops at the end
+of a major cycle (or anywhere in a cycle whose elements are all at level 0), where all nodes are
 synchronised, so outputs and histories see one configuration; each element's energy and each
 node's kinetic energy are those of its last update.
 
@@ -51,6 +51,7 @@ import numpy as np
 import numba
 from numba import prange
 
+from solver.erosion import ALIVE
 from solver.materials import params as P
 
 MAX_LEVEL = 2            # levels 0, 1, 2: 1, 2 or 4 fine steps per update (3 measured: more steps, 0.62-0.80 of the updates against 0.53-0.74)
@@ -123,7 +124,10 @@ def assign_levels(state, elem_level, elem_dt_stable, node_level, alive, material
     for c in prange(n_chunks):
         for e in range(c * CHUNK, min((c + 1) * CHUNK, n_elements)):
             level = 0
-            if alive[e] > 0.0 and dt_reference > 0.0 and dt_reference < 1e300 \
+            # a failing cell (0 < alive < 1) stays at level 0: its step grows as its force fades
+            # (solver/erosion.failing_element_time_step), and a coarse level would hold its fading
+            # force over several fine steps
+            if alive[e] >= ALIVE and dt_reference > 0.0 and dt_reference < 1e300 \
                     and mp[material[e], P.ELEMENT_FORMULATION] != P.SELECTIVE_REDUCED:
                 ratio = elem_dt_stable[e] / reference
                 bound = 2.0

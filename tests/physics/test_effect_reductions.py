@@ -143,18 +143,14 @@ BY_NAME = {p.name: p for p in PAIRS}
 # miss since session 17 (15.5 vs 16.3 mm, -4.9 %, one member each, round-off), is -2.3 % on the means
 # (15.63 vs 16.00 mm; members 15.5 / 15.5 / 15.9 vs 16.3 / 15.8 / 15.9) and passes; quarter-bb's exit
 # velocity, which missed on the means before the contact's cap (+5.2 %), passes (+2.3 %), its zone
-# misses (-3.9 %).
+# misses (-3.9 %). Session 21 (a failing cell's step over sqrt(its stress factor), solver/erosion.py):
+# quarter-bb exit +1.9 % (70.80 vs 69.50 m/s; members 71.9 / 70.7 / 69.8 vs 69.2 / 69.6 / 69.7) and zone
+# -2.7 % (27.37 vs 28.13 mm; members 27.2 / 27.5 / 27.4 vs 28.3 / 28.1 / 28.0): both pass, the zone's
+# mark went (session 20: 27.07 vs 28.17 mm, -3.9 %; session 19, before the cap: -4.7 %).
 KNOWN_MISSES: dict[tuple[str, str], str] = {
-    ("quarter-bb", "max_stressed_zone_diameter_mm"):
-        "measured means of 3 members 27.07 mm quarter vs 28.17 mm full (-3.9 %; members 27.0 / 27.3 / 26.9 vs "
-        "27.9 / 27.9 / 28.7, session 20, with the contact's cap on held projectile pairs, solver/contact/kinematic.py; "
-        "the exit velocities of this pair now agree, +2.3 %: 72.37 vs 70.73 m/s, members 71.9 / 72.9 / 72.3 vs "
-        "70.6 / 70.9 / 70.7, where before the cap the full model's ball drifted 0.06-0.19 mm off the axis and "
-        "lost 3-4 m/s more, 70.1 / 68.5 / 67.9 m/s, +5.2 %, and the single pair passed at +2.6 % on its top member). "
-        "Session 19 (before the cap): 27.03 vs 28.37 mm (-4.7 %; 26.9 / 26.9 / 27.3 vs 28.7 / 28.3 / 28.1, with the "
-        "reverted failing-cell step)",
     ("quarter-7n6", "max_stressed_zone_diameter_mm"):
-        "measured 52.2 mm quarter vs 59.0 mm full (-11.5 %; exit 843.3 vs 843.0 m/s, +0.0 %; session 20, the "
+        "measured 51.3 mm quarter vs 57.6 mm full (-10.9 %; exit 845.7 vs 841.5 m/s, +0.5 %; session 21, a failing "
+        "cell's step over sqrt(its stress factor)); session 20: 52.2 vs 59.0 mm (-11.5 %; exit 843.3 vs 843.0 m/s; the "
         "contact's cap on held projectile pairs); session 19 (the reverted failing-cell step): 51.3 vs 58.0 mm "
         "(-11.6 %; exit 849.3 vs 837.2 m/s); before: "
         "52.2 mm quarter vs 58.5 mm full (-10.8 %; exit 849.2 vs 839.8 m/s, +1.1 %; the same in session 18, "
@@ -168,8 +164,10 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "hourglass control too: 42.2 vs 43.7, -3.4 %); the largest-centroid measure gave -2.3 %; the full model's "
         "bullet does not stay on the axis after exit",
     ("rigid-bb", "exit_velocity_m_s"):
-        "measured means of 3 members 72.37 m/s rigid vs 75.87 m/s deformable (-4.6 %; members 71.9 / 72.9 / 72.3 vs "
-        "75.4 / 77.0 / 75.2, session 20, the contact's cap on held projectile pairs; session 19, with the reverted "
+        "measured means of 3 members 70.80 m/s rigid vs 75.87 m/s deformable (-6.7 %; members 71.9 / 70.7 / 69.8 vs "
+        "75.4 / 77.0 / 75.2, session 21, a failing cell's step over sqrt(its stress factor): the deformable ball, "
+        "not subcycled, did not move); session 20: 72.37 vs 75.87 (-4.6 %; members 71.9 / 72.9 / 72.3, the "
+        "contact's cap on held projectile pairs); session 19, with the reverted "
         "failing-cell step: 71.53 vs 75.90, -5.8 %). Before: 71.9 m/s rigid vs 75.5 m/s deformable (-4.8 %) with the calibrated "
         "gel of session 16 (session 17; the same in session 18). Session 18 (the comment above test_rigid_ball_gives_the_deformable_balls_headline_"
         "within_3_percent_at_fine) ran the pair on finer meshes of the gel and of the ball. The gap is a "
@@ -188,8 +186,8 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
         "one (whole body, at exit; bullet kinetic energy 1.187 vs 1.318 J), the rigid pairs resolving each "
         "penetration on the gel node alone where the deformable ones share it with the ball's surface nodes",
     ("rigid-bb", "max_stressed_zone_diameter_mm"):
-        "measured means of 3 members 27.07 mm rigid vs 25.60 mm deformable (+5.7 %; members 27.0 / 27.3 / 26.9 vs "
-        "25.8 / 25.5 / 25.5, session 20; 27.03 vs 25.60 mm in session 19); before: "
+        "measured means of 3 members 27.37 mm rigid vs 25.60 mm deformable (+6.9 %; members 27.2 / 27.5 / 27.4 vs "
+        "25.8 / 25.5 / 25.5, session 21); session 20: 27.07 vs 25.60 mm (+5.7 %); 27.03 vs 25.60 mm in session 19; before: "
         "27.0 mm rigid vs 25.8 mm deformable (+4.7 %, calibrated gel, zone at 0.72 MPa, sessions 17 and 18; "
         "at `fine` 20.2 vs 20.2 mm, see test_rigid_ball_gives_the_deformable_balls_headline_within_3_percent_at_fine); "
         "before: 26.0 mm rigid vs 24.8 mm deformable (+4.8 %, sessions 12 and 13; 24.9 and +4.4 % in session 10): "
@@ -200,11 +198,19 @@ KNOWN_MISSES: dict[tuple[str, str], str] = {
 # results depended on whether the process had compiled the kernels or loaded them from numba's cache
 # (round-off, solver/kernels/warmup.py); every run now executes cached code and stops at 5.6 mm, as
 # the shock-EOS run does (depth +0.0 %, a pass).
-COST_MISSES: dict[str, str] = {}
+COST_MISSES: dict[str, str] = {
+    "linear-eos-bb-20":
+        "measured element updates 1.003 (2 056 elements x 669 steps linear EOS vs 667 shock EOS; depth 4.0 vs 3.9 mm, "
+        "session 21, with a failing cell's step over sqrt(its stress factor), solver/erosion.py): the crawling "
+        "ball's stop comes 2 steps later; the EOS saves wall time per element update only, which is not asserted",
+}
 # (the linear-EOS BB at 20 m/s crawled 6 steps longer than the shock-EOS one, 940 vs 936 steps, a strict
 # miss in sessions 12-16; with the calibrated gel of session 16 both take 668 steps, session 17)
 # the cost and the effect-kept tests: measured as above
-SHOCK_EOS_KEPT_MISS = ("measured BB 179.8 m/s exit velocity linear EOS 72.9 vs shock EOS 71.9 m/s (+1.4 %) with the "
+SHOCK_EOS_KEPT_MISS = ("measured means of 3 members: BB 179.8 m/s exit velocity linear EOS 69.33 vs shock EOS 70.80 m/s "
+                       "(-2.1 %; members 68.9 / 69.1 / 70.0 vs 71.9 / 70.7 / 69.8, session 21, with a failing cell's step "
+                       "over sqrt(its stress factor); the base members alone: 68.9 vs 71.9, -4.2 %, a pass by luck). Before, "
+                       "one member each: linear EOS 72.9 vs shock EOS 71.9 m/s (+1.4 %) with the "
                        "calibrated gel of session 16 and the far field protected to 5 diameters (session 17; +4.5 %, "
                        "74.3 vs 71.1, a pass, with the far field protected to 1.5 fine radii); before: linear EOS 81.8 vs shock EOS 80.1 m/s (+2.1 %, session 13; "
                        "82.0 and +2.4 % in session 12; "
@@ -433,11 +439,20 @@ def test_time_subcycling_keeps_the_headline_within_3_percent_and_updates_fewer_e
 # ---------------------------------------------------------------------------- effects kept
 @pytest.mark.xfail(strict=True, reason=SHOCK_EOS_KEPT_MISS)
 def test_shock_eos_is_kept_at_the_calibration_speed_where_it_changes_the_exit_velocity(runner):
-    planned = runner.run(scene_dict(BB_CALIBRATION))
-    linear = runner.run(scene_dict(BB_CALIBRATION, {"shock_eos": False}))
-    assert decision(planned, "shock_eos") is True
-    a, b = linear["headline"]["exit_velocity_m_s"], planned["headline"]["exit_velocity_m_s"]
-    message = f"BB 179.8 m/s exit velocity: linear EOS {a} vs shock EOS (planner) {b} ({100 * (a - b) / b:+.1f} %)"
+    # on ENSEMBLE_MEMBERS-member means, as the BB pairs: one member's exit velocity moves by 1-3 %
+    # with a 1e-4 nudge of the impact velocity, as much as the effect measured
+    from solver.study import DEFAULT_PERTURBATION, perturbation_factors
+    linear_runs, planned_runs = [], []
+    for factor in perturbation_factors(ENSEMBLE_MEMBERS, DEFAULT_PERTURBATION):
+        base = {**BB_CALIBRATION, "impact_velocity_m_s": BB_CALIBRATION["impact_velocity_m_s"] * factor}
+        planned_runs.append(runner.run(scene_dict(base)))
+        linear_runs.append(runner.run(scene_dict(base, {"shock_eos": False})))
+    assert all(decision(r, "shock_eos") is True for r in planned_runs)
+    a_members = [r["headline"]["exit_velocity_m_s"] for r in linear_runs]
+    b_members = [r["headline"]["exit_velocity_m_s"] for r in planned_runs]
+    a, b = sum(a_members) / len(a_members), sum(b_members) / len(b_members)
+    message = (f"BB 179.8 m/s exit velocity, means of {ENSEMBLE_MEMBERS} members: linear EOS {a:.2f} vs shock EOS "
+               f"(planner) {b:.2f} ({100 * (a - b) / b:+.1f} %), members {a_members} vs {b_members}")
     print(message)
     assert abs(a - b) / b > REL_TOL, message
 

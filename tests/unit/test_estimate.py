@@ -11,36 +11,30 @@ from solver.scene import parse_scene
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
-# (scene file, preset, model extent, end time [s], steps of the recorded run): re-recorded in session 17
-# (2026-12-20) with the calibrated gel of session 16 (G 2.55 MPa, flow stress 0.8 MPa), the narrow-core
-# standard and the level-0 subcycling zone of 6 projectile radii (`woundsim run`, 1 thread; README "What
-# accuracy costs"). The 7N6 rows are its nose-first phase (a run cut at 0.86 ms) and the whole preview run,
-# tumble included, to its exit. The deforming V-MAX is under-predicted (see the README), not asserted here.
-# The cost model has no gel-strength term and takes the smallest cell (at standard the 0.375 mm leftover
-# at the back of the 150 mm block, not the 0.5625 mm core) as the one the channel thins: three rows are
-# over-predicted beyond 10 % and marked strict xfails with what was measured. Before (sessions 6-16, gel
-# G 0.85 MPa, 0.5 MPa, old presets): BB preview 4 760 steps to 1.626 ms, BB standard 10 482 (11 644
-# predicted), 7N6 preview 3 135 at 0.86 ms and 5 033 at 1.515 ms, all within 10 % but the BB standard.
+# (scene file, preset, model extent, end time [s], steps of the recorded run): re-recorded in session 21
+# (2026-12-24) after a failing cell's step was scaled by 1/sqrt(its stress factor) (solver/erosion.py), with
+# the contact's cap on held projectile pairs (session 20), the calibrated gel of session 16 and the presets of
+# session 17 (`woundsim run`, 1 thread; README "What accuracy costs"). The 7N6 rows are its nose-first phase
+# (a run cut at 0.86 ms) and the whole preview run, tumble included, to its exit. The deforming V-MAX is
+# under-predicted (see the README), not asserted here. The model thins the shot line's cells (the preset's
+# fine size; until session 20 it thinned the mesh's smallest cell, a leftover at the back of the block:
+# +27 % on the BB standard, +19.5 % on the 7N6 preview to its exit) by exp(-eps_f) whatever the mesh; the
+# BB's d/3 cells at preview thin less than that before they erode, which no term of the model follows: that
+# row misses 10 % and is a strict xfail with what was measured. Session 20 (before the scaled step): BB
+# preview 2 896 steps to 1.128 ms, BB standard 12 332 (verify), 7N6 preview 3 024 to 0.861 ms and 5 612 to
+# its exit at 1.941 ms.
 def _miss(text):
     return pytest.mark.xfail(strict=True, reason=text)
 
 
 RECORDED = [
-    pytest.param("bb_calibration.yaml", "preview", "quarter", 1.1285e-3, 2896,
-                 marks=_miss("BB preview, calibrated gel: 2 896 steps to rest at 1.128 ms, 3 279 predicted (+13 %)")),
-    pytest.param("bb_calibration.yaml", "standard", "quarter", 1.3732e-3, 12432,
-                 marks=_miss("BB standard, calibrated gel: 12 432 steps to rest at 1.373 ms, 15 830 predicted (+27 %): "
-                             "the model thins the 0.375 mm leftover cell, not the 0.5625 mm core")),
-    ("7n6_918.yaml", "preview", "half", 0.8613e-3, 3024),
-    pytest.param("7n6_918.yaml", "preview", "half", 1.9410e-3, 5612,
-                 marks=_miss("7N6 preview to its exit at 1.94 ms: 5 612 steps, 6 706 predicted (+19.5 %; session 20, "
-                             "with the contact's cap on held projectile pairs; before it 5 960 steps to 2.11 ms, 7 245 "
-                             "predicted, +22 %): the tumbling bullet's slow exit phase")),
+    pytest.param("bb_calibration.yaml", "preview", "quarter", 1.1048e-3, 2732,
+                 marks=_miss("BB preview: 2 732 steps to rest at 1.105 ms, 3 213 predicted (+17.6 %): the d/3 cells "
+                             "lining the channel thin less than exp(-0.9) before they erode")),
+    ("bb_calibration.yaml", "standard", "quarter", 1.4521e-3, 12288),       # 11 136 predicted, -9.4 %
+    ("7n6_918.yaml", "preview", "half", 0.8609e-3, 2608),                   # 2 365, -9.3 %
+    ("7n6_918.yaml", "preview", "half", 1.5769e-3, 4216),                   # 3 979, -5.6 %
 ]
-# Session 20 (the contact's cap on held projectile pairs, solver/contact/kinematic.py): the BB preview row
-# re-run gives the same 2 896 steps (the quarter-model rigid BB did not change); the 7N6 row to its exit was
-# re-recorded (`woundsim run examples/7n6_918.yaml --preset preview`, 1 thread); the BB standard (12 332
-# steps in `woundsim verify --slow`, end time not kept) and the 7N6 cut at 0.86 ms were not re-run.
 
 
 def _scene(name):
@@ -57,11 +51,19 @@ def test_predicted_steps_match_recorded_runs_within_10_percent(path, preset, ext
 
 
 def test_time_step_follows_speed_and_cell_size():
+    from solver import estimate
+    from solver.presets import PRESETS
     scene = _scene("7n6_918.yaml")
     _, _, finest = estimate_elements(scene, "standard", "half")
     fast, slow = (stable_time_step(scene, "standard", True, finest, v) for v in (918.0, 100.0))
     assert fast < slow                                     # contact-limited while fast
-    assert stable_time_step(scene, "standard", True, finest / 2, 100.0) == pytest.approx(slow / 2)
+    # the thinned cells are the shot line's (the preset's fine size), not the mesh's smallest leftover
+    channel = estimate.gel_mesh_parameters(scene, PRESETS["standard"])["fine_size"]
+    assert finest < channel                                              # the leftover cells at the back
+    gel_limited = PRESETS["standard"].time_step_safety / (estimate.GEL_C0 + estimate.GEL_S * 0.5 * 100.0)
+    assert slow == pytest.approx(gel_limited * channel * channel_thinning(scene))
+    # a leftover thinner than the thinned channel cell limits the step at its own size
+    assert stable_time_step(scene, "standard", True, 0.1e-3, 100.0) == pytest.approx(gel_limited * 0.1e-3)
     assert stable_time_step(scene, "standard", False, finest) < fast      # thin jacket cells
     assert channel_thinning(scene) == pytest.approx(0.4066, abs=1e-4)     # exp(-0.9)
 
@@ -74,19 +76,14 @@ def test_the_subcycling_share_uses_the_solver_level_rule():
 
 
 # (scene, effects, share of the element updates recorded by the subcycled run, timings.element_update_ratio):
-# the 7N6 preview to its exit, both half models, so the planner subcycles them. Session 17 (calibrated gel,
-# level-0 zone 6 projectile radii): 0.607 (tensor mesh, to 2.114 ms) and 0.617 (far field coarsened, to
-# 2.141 ms) against 0.496 and 0.475 predicted (-18 %, -23 %): the estimate takes the projectile's box nose
-# first on the shot line, while the tumbling bullet's box, and the level-0 zone around it, grows as it turns
-# sideways, which the wider zone makes count more. Before: 0.502 and 0.476 (sessions 12 and 13, zone 4 radii),
-# both within 10 %.
-_SHARE_MISS = ("7N6 preview, subcycled share of the element updates {} recorded, {} predicted ({}): the "
-               "tumbling bullet's level-0 zone")
+# the 7N6 preview to its exit, both half models, so the planner subcycles them. Session 21 (the runs of
+# RECORDED above, a failing cell's step over sqrt(its stress factor)): 0.653 (tensor mesh, to 1.577 ms) and
+# 0.603 (far field coarsened, to 1.565 ms) against 0.675 and 0.637 predicted (+3.4 %, +5.6 %). Sessions
+# 17-20: 0.607 and 0.617 recorded against 0.496 and 0.475 (-18 %, -23 %, strict xfails then): the model's
+# step history, from the smallest leftover cell, was too short, which put too many cells on the coarse levels.
 SUBCYCLED = [
-    pytest.param("7n6_918.yaml", {"far_field_coarsening": False}, 0.607,
-                 marks=_miss(_SHARE_MISS.format(0.607, 0.496, "-18 %"))),
-    pytest.param("7n6_918.yaml", {"far_field_coarsening": True}, 0.617,
-                 marks=_miss(_SHARE_MISS.format(0.617, 0.475, "-23 %"))),
+    ("7n6_918.yaml", {"far_field_coarsening": False}, 0.653),
+    ("7n6_918.yaml", {"far_field_coarsening": True}, 0.603),
 ]
 
 

@@ -78,6 +78,30 @@ def test_levels_follow_the_elements_the_projectile_zone_the_metal_and_the_ties()
     assert (node_level[s] == node_level[mm[:, 0]]).all() and (node_level[s] == node_level[mm[:, 1]]).all()
 
 
+def test_a_failing_cell_stays_at_level_0():
+    """A cell in its erosion ramp is updated every fine step, whatever its (scaled) stable step: its step
+    grows as its force fades (solver/erosion.failing_element_time_step), and a coarse level would hold
+    that fading force over several fine steps."""
+    model = _model()
+    sim = Simulation(model, max_energy_error=None, subcycling=True)
+    sim.start()
+    sim.advance(2e-6)
+    state, elem_level, node_level = _levels(sim)
+    _, _, _, elem_dt, _, _, _ = sim._subcycle
+    args = lambda: (state, elem_level, elem_dt, node_level, model.alive, model.material, model.mat_params,  # noqa: E731
+                    model.conn, model.x, model.node_slot_ptr, model.node_slots, np.zeros(0, np.int64),
+                    model.tie_slaves, model.tie_masters, state[SUB_DT] / model.time_step_safety)
+    state[SUB_ZONE] = 0.0
+    assign_levels(*args())
+    coarse = np.flatnonzero(elem_level == MAX_LEVEL)[:5]
+    assert coarse.size == 5
+    model.alive[coarse] = 0.5                         # failing: its stable step only grows
+    assign_levels(*args())
+    assert (elem_level[coarse] == 0).all()
+    assert (node_level[model.conn[coarse]] == 0).all()
+    assert (np.delete(elem_level, coarse) == MAX_LEVEL).any()          # the others keep theirs
+
+
 def test_every_call_ends_with_the_nodes_synchronised():
     """A stress-free block in uniform motion: wherever its nodes are stepped 1, 2 or 4 steps at a
     time, after each call every node is at x0 + v t (the coarse nodes land on the cycle's end)."""
