@@ -79,8 +79,7 @@ def accuracy_cautions(preset: str, tumbled: bool, before_the_run: bool = False) 
     elif tumbled:
         cautions.append({"code": "tumble_not_mesh_converged", "message": (
             f"{tumble} Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at 208.9 m/s "
-            "at standard (neck 121.0 mm, 2026-12-24) and exited at 355.7 m/s at fine (neck 178.9 mm, 2026-12-20, "
-            "before two solver changes that moved standard from 229.1 m/s): the coarser mesh drags the bullet more "
-            "before it turns, so it turns earlier."
+            "at standard (neck 121.0 mm) and at 376.2 m/s at fine (neck 181.1 mm, both 2026-12-24): the coarser "
+            "mesh drags the bullet more before it turns, so it turns earlier."
         )})
     return cautions
