@@ -88,15 +88,15 @@ def test_a_failing_cell_stays_at_level_0():
     sim.advance(2e-6)
     state, elem_level, node_level = _levels(sim)
     _, _, _, elem_dt, _, _, _ = sim._subcycle
-    args = lambda: (state, elem_level, elem_dt, node_level, model.alive, model.material, model.mat_params,  # noqa: E731
-                    model.conn, model.x, model.node_slot_ptr, model.node_slots, np.zeros(0, np.int64),
-                    model.tie_slaves, model.tie_masters, state[SUB_DT] / model.time_step_safety)
-    state[SUB_ZONE] = 0.0
-    assign_levels(*args())
+    state[SUB_ZONE] = 0.0                             # no projectile zone: only the steps decide
+    args = (state, elem_level, elem_dt, node_level, model.alive, model.material, model.mat_params, model.conn,
+            model.x, model.node_slot_ptr, model.node_slots, np.zeros(0, np.int64), model.tie_slaves,
+            model.tie_masters, state[SUB_DT] / model.time_step_safety)
+    assign_levels(*args)
     coarse = np.flatnonzero(elem_level == MAX_LEVEL)[:5]
     assert coarse.size == 5
-    model.alive[coarse] = 0.5                         # failing: its stable step only grows
-    assign_levels(*args())
+    model.alive[coarse] = 0.5                         # failing (in place: args holds the same array)
+    assign_levels(*args)
     assert (elem_level[coarse] == 0).all()
     assert (node_level[model.conn[coarse]] == 0).all()
     assert (np.delete(elem_level, coarse) == MAX_LEVEL).any()          # the others keep theirs
