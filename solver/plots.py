@@ -136,11 +136,15 @@ def draw_section_map(ax, points_m: np.ndarray, quads: np.ndarray, von_mises_pa: 
         polys = np.concatenate([polys, polys * np.array([1.0, -1.0])])
         von_mises_pa = np.concatenate([von_mises_pa, von_mises_pa])
         is_bullet = np.concatenate([is_bullet, is_bullet])
+    # the cut's thousands of quads are drawn as one image in the SVG (rasterized; axes, labels and
+    # text stay vector): as ~20 000 SVG paths the section maps took 1.9 of the 7N6 preview's 4.2 s of
+    # plotting, and the file was several MB (session 22)
     gel = PolyCollection(polys[~is_bullet], array=np.asarray(von_mises_pa)[~is_bullet] * MPA,
-                         cmap=STRESS_CMAP, clim=(0.0, vmax_mpa), edgecolors="face", linewidths=0.2)
+                         cmap=STRESS_CMAP, clim=(0.0, vmax_mpa), edgecolors="face", linewidths=0.2,
+                         rasterized=True)
     ax.add_collection(gel)
     ax.add_collection(PolyCollection(polys[is_bullet], facecolors=BULLET_COLOUR,
-                                     edgecolors=BULLET_COLOUR, linewidths=0.2, label="bullet"))
+                                     edgecolors=BULLET_COLOUR, linewidths=0.2, label="bullet", rasterized=True))
     ax.set_aspect("equal")
     ax.autoscale_view()
     return gel

@@ -33,9 +33,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
-from solver.analysis.geometry import radial_distance
+import solver.kernels  # noqa: F401  (numba's cache folder, and the kernel warm-up first: solver/kernels/warmup.py)
 
 GELATIN_YIELD_STRESS_PA = 0.22e6
 YIELD_FRACTION = 0.9
@@ -55,28 +56,108 @@ HEX_EDGES = np.array([(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7
                       (0, 4), (1, 5), (2, 6), (3, 7)])
 
 
-def nodal_average(n_nodes: int, elements: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """Mean of the element values around each node (NaN where no element of `elements` touches it)."""
-    nodes = elements.ravel()
-    total = np.bincount(nodes, weights=np.repeat(values, elements.shape[1]), minlength=n_nodes)
-    count = np.bincount(nodes, minlength=n_nodes)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return total / count
+@numba.njit(cache=True)
+def _edge_point_radii(nodes, elements, chosen, nodal, threshold, z_lo, z_hi, on_corner):
+    """Over the elements `chosen` (ids into elements): the largest distance from the shot line of
+    the zone-edge points, i.e. the crossings nodal == threshold along their 12 edges (linear
+    interpolation) and their corner nodes at or above the threshold, counting only points with
+    z in [z_lo, z_hi]; returns (radius, z of that point), (-1, nan) if there is none. Points are
+    visited in the order crossings (element, edge) then corner nodes by id, and the first of equal
+    radii is kept, so the result is that of the vectorised form this replaced (session 22).
+    on_corner: scratch (n_nodes,) uint8, left zeroed."""
+    best = -1.0
+    best_z = np.nan
+    for q in range(chosen.shape[0]):
+        e = chosen[q]
+        for k in range(12):
+            a = elements[e, HEX_EDGES[k, 0]]
+            b = elements[e, HEX_EDGES[k, 1]]
+            va = nodal[a]
+            vb = nodal[b]
+            if (va >= threshold) == (vb >= threshold):
+                continue
+            t = (threshold - va) / (vb - va)
+            pz = nodes[a, 2] + t * (nodes[b, 2] - nodes[a, 2])
+            if pz < z_lo or pz > z_hi:
+                continue
+            px = nodes[a, 0] + t * (nodes[b, 0] - nodes[a, 0])
+            py = nodes[a, 1] + t * (nodes[b, 1] - nodes[a, 1])
+            r = np.hypot(px, py)
+            if r > best:
+                best = r
+                best_z = pz
+        for c in range(8):
+            on_corner[elements[e, c]] = 1
+    for n in range(nodes.shape[0]):
+        if on_corner[n] == 0:
+            continue
+        on_corner[n] = 0
+        if not (nodal[n] >= threshold) or nodes[n, 2] < z_lo or nodes[n, 2] > z_hi:
+            continue
+        r = np.hypot(nodes[n, 0], nodes[n, 1])
+        if r > best:
+            best = r
+            best_z = nodes[n, 2]
+    return best, best_z
 
 
-def _zone_edge_points(nodes: np.ndarray, elements: np.ndarray, nodal: np.ndarray, threshold: float) -> np.ndarray:
-    """Points on the iso-surface nodal == threshold along the edges of `elements`, and the nodes at
-    or above it (k, 3)."""
-    a = elements[:, HEX_EDGES[:, 0]].ravel()
-    b = elements[:, HEX_EDGES[:, 1]].ravel()
-    va, vb = nodal[a], nodal[b]
-    crossing = (va >= threshold) != (vb >= threshold)
-    a, b, va, vb = a[crossing], b[crossing], va[crossing], vb[crossing]
-    t = ((threshold - va) / (vb - va))[:, None]
-    points = nodes[a] + t * (nodes[b] - nodes[a])
-    corners = np.unique(elements.ravel())
-    above = corners[nodal[corners] >= threshold]
-    return np.concatenate([points, nodes[above]])
+@numba.njit(cache=True)
+def _zone_kernel(nodes, elements, von_mises, live_gelatin, z_section, threshold, z_lo, z_hi):
+    """stressed_zone's work (see there) in one compiled pass: (max diameter, its depth, section
+    diameter, stressed elements). The vectorised numpy form took 30-40 ms per call on the 7N6
+    preview's 93 666 elements, 61 calls per run (2.4 s of a 43 s preview)."""
+    n_nodes = nodes.shape[0]
+    total = np.zeros(n_nodes)
+    count = np.zeros(n_nodes, np.int64)
+    n_stressed = 0
+    for e in range(elements.shape[0]):
+        if not live_gelatin[e]:
+            continue
+        value = von_mises[e]
+        if value >= threshold:
+            n_stressed += 1
+        for c in range(8):
+            total[elements[e, c]] += value
+            count[elements[e, c]] += 1
+    if n_stressed == 0:
+        return 0.0, np.nan, 0.0, 0
+    nodal = np.full(n_nodes, np.nan)
+    for n in range(n_nodes):
+        if count[n] > 0:
+            nodal[n] = total[n] / count[n]
+    # only elements with a node at or above the threshold hold a piece of the zone's edge; of
+    # those, the ones the plane z = z_section cuts (current positions) hold the section's edge
+    touched = np.empty(elements.shape[0], np.int64)
+    cut = np.empty(elements.shape[0], np.int64)
+    n_touched = 0
+    n_cut = 0
+    for e in range(elements.shape[0]):
+        if not live_gelatin[e]:
+            continue
+        above = False
+        z_min = np.inf
+        z_max = -np.inf
+        for c in range(8):
+            n = elements[e, c]
+            if nodal[n] >= threshold:
+                above = True
+            z_min = min(z_min, nodes[n, 2])
+            z_max = max(z_max, nodes[n, 2])
+        if above:
+            touched[n_touched] = e
+            n_touched += 1
+            if z_min <= z_section and z_max >= z_section:
+                cut[n_cut] = e
+                n_cut += 1
+    if n_touched == 0:      # stressed elements too isolated to lift any node average to the threshold
+        return 0.0, np.nan, 0.0, n_stressed
+    on_corner = np.zeros(n_nodes, np.uint8)
+    radius, depth = _edge_point_radii(nodes, elements, touched[:n_touched], nodal, threshold, z_lo, z_hi, on_corner)
+    max_d = 2.0 * radius if radius >= 0.0 else 0.0
+    section_radius, _ = _edge_point_radii(nodes, elements, cut[:n_cut], nodal, threshold, -np.inf, np.inf,
+                                          on_corner)
+    section_d = 2.0 * section_radius if section_radius >= 0.0 else 0.0
+    return max_d, depth, section_d, n_stressed
 
 
 def stressed_zone(current_nodes: np.ndarray, elements: np.ndarray, von_mises: np.ndarray,
@@ -88,36 +169,13 @@ def stressed_zone(current_nodes: np.ndarray, elements: np.ndarray, von_mises: np
     zone-edge points with z in [z_range[0], z_range[1]]. `stressed_elements` counts the live
     gelatin elements whose own stress reaches the threshold.
     """
-    live = np.flatnonzero(np.asarray(live_gelatin, bool))
-    vm = np.asarray(von_mises, float)
-    n_stressed = int(np.count_nonzero(vm[live] >= threshold))
-    if n_stressed == 0:
-        return StressedZone(0.0, float("nan"), 0.0, 0)
-    nodal = nodal_average(len(current_nodes), elements[live], vm[live])
-    # only elements with a node at or above the threshold hold a piece of the zone's edge
-    touched = live[(nodal[elements[live]] >= threshold).any(axis=1)]
-    if len(touched) == 0:      # stressed elements too isolated to lift any node average to the threshold
-        return StressedZone(0.0, float("nan"), 0.0, n_stressed)
-    points = _zone_edge_points(current_nodes, elements[touched], nodal, threshold)
-    r = radial_distance(points)
-
-    in_range = np.ones(len(points), bool)
-    if z_range is not None:
-        in_range = (points[:, 2] >= z_range[0]) & (points[:, 2] <= z_range[1])
-    if in_range.any():
-        i = np.flatnonzero(in_range)[np.argmax(r[in_range])]
-        max_d, depth = 2.0 * float(r[i]), float(points[i, 2])
-    else:
-        max_d, depth = 0.0, float("nan")
-
-    # the section z = z_section: the zone's edge inside the elements that the plane cuts
-    corners_z = current_nodes[elements[touched], 2]
-    cut = touched[(corners_z.min(axis=1) <= z_section) & (corners_z.max(axis=1) >= z_section)]
-    section_d = 0.0
-    if len(cut):
-        section_points = _zone_edge_points(current_nodes, elements[cut], nodal, threshold)
-        section_d = 2.0 * float(radial_distance(section_points).max()) if len(section_points) else 0.0
-    return StressedZone(max_d, depth, section_d, n_stressed)
+    z_lo, z_hi = (-np.inf, np.inf) if z_range is None else (float(z_range[0]), float(z_range[1]))
+    # one signature for every caller (the run's model arrays are float64 and int32)
+    max_d, depth, section_d, n_stressed = _zone_kernel(
+        np.ascontiguousarray(current_nodes, dtype=np.float64), np.ascontiguousarray(elements, dtype=np.int32),
+        np.ascontiguousarray(von_mises, dtype=np.float64), np.ascontiguousarray(live_gelatin, dtype=np.bool_),
+        float(z_section), float(threshold), z_lo, z_hi)
+    return StressedZone(float(max_d), float(depth), float(section_d), int(n_stressed))
 
 
 @dataclass

@@ -100,3 +100,67 @@ def test_zone_edge_moves_continuously_with_the_field():
                  for radius in (10.0e-3, 10.25e-3, 10.5e-3, 10.75e-3, 11.0e-3)]
     steps = np.diff(diameters)
     assert (steps > 0.2 * H).all() and (steps < 0.8 * H).all(), steps
+
+
+def _vectorised_zone(current_nodes, elements, von_mises, live_gelatin, z_section, threshold, z_range=None):
+    """The numpy form stressed_zone had until session 22 (the compiled kernel replaced it for speed):
+    the oracle that the kernel gives the same answer to the bit."""
+    from solver.analysis.stressed_zone import HEX_EDGES
+
+    def nodal_average(n_nodes, els, values):
+        total = np.bincount(els.ravel(), weights=np.repeat(values, els.shape[1]), minlength=n_nodes)
+        count = np.bincount(els.ravel(), minlength=n_nodes)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return total / count
+
+    def edge_points(nodes, els, nodal):
+        a = els[:, HEX_EDGES[:, 0]].ravel()
+        b = els[:, HEX_EDGES[:, 1]].ravel()
+        va, vb = nodal[a], nodal[b]
+        crossing = (va >= threshold) != (vb >= threshold)
+        a, b, va, vb = a[crossing], b[crossing], va[crossing], vb[crossing]
+        t = ((threshold - va) / (vb - va))[:, None]
+        corners = np.unique(els.ravel())
+        return np.concatenate([nodes[a] + t * (nodes[b] - nodes[a]), nodes[corners[nodal[corners] >= threshold]]])
+
+    live = np.flatnonzero(live_gelatin)
+    n_stressed = int(np.count_nonzero(von_mises[live] >= threshold))
+    if n_stressed == 0:
+        return 0.0, float("nan"), 0.0, 0
+    nodal = nodal_average(len(current_nodes), elements[live], von_mises[live])
+    touched = live[(nodal[elements[live]] >= threshold).any(axis=1)]
+    if len(touched) == 0:
+        return 0.0, float("nan"), 0.0, n_stressed
+    points = edge_points(current_nodes, elements[touched], nodal)
+    r = np.hypot(points[:, 0], points[:, 1])
+    in_range = np.ones(len(points), bool) if z_range is None else \
+        (points[:, 2] >= z_range[0]) & (points[:, 2] <= z_range[1])
+    max_d, depth = 0.0, float("nan")
+    if in_range.any():
+        i = np.flatnonzero(in_range)[np.argmax(r[in_range])]
+        max_d, depth = 2.0 * float(r[i]), float(points[i, 2])
+    corners_z = current_nodes[elements[touched], 2]
+    cut = touched[(corners_z.min(axis=1) <= z_section) & (corners_z.max(axis=1) >= z_section)]
+    section_d = 0.0
+    if len(cut):
+        sp = edge_points(current_nodes, elements[cut], nodal)
+        section_d = 2.0 * float(np.hypot(sp[:, 0], sp[:, 1]).max()) if len(sp) else 0.0
+    return max_d, depth, section_d, n_stressed
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_compiled_zone_equals_the_vectorised_form_to_the_bit(seed):
+    """A distorted mesh, a rough stress field around the threshold, dead elements: the compiled pass
+    gives the vectorised form's diameters, depth and count exactly, with and without a depth range."""
+    rng = np.random.default_rng(seed)
+    nodes, elements = quarter_model()
+    moved = nodes + rng.normal(scale=0.2 * H, size=nodes.shape)
+    c = centroids(nodes, elements)
+    vm = DEFAULT_THRESHOLD_PA * (12e-3 / np.maximum(np.hypot(c[:, 0], c[:, 1]), 1e-4)) * rng.uniform(0.7, 1.3, len(c))
+    live = rng.uniform(size=len(c)) > 0.1
+    for z_range in (None, (0.01, 0.04)):
+        expected = _vectorised_zone(moved, elements, vm, live, LENGTH / 2, DEFAULT_THRESHOLD_PA, z_range)
+        zone = stressed_zone(moved, elements, vm, live, z_section=LENGTH / 2, z_range=z_range)
+        got = (zone.max_diameter, zone.depth_of_max, zone.section_diameter, zone.stressed_elements)
+        assert got[0] > 0 and got[2] > 0
+        assert got == expected
