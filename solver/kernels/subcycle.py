@@ -55,7 +55,16 @@ from solver.erosion import ALIVE
 from solver.materials import params as P
 
 MAX_LEVEL = 2            # levels 0, 1, 2: 1, 2 or 4 fine steps per update (3 measured: more steps, 0.62-0.80 of the updates against 0.53-0.74)
-LEVEL_MARGIN = 1.25      # an element takes level k only if its step is this much above 2^k min(dt)
+# an element takes level k only if its step is this much above 2^k min(dt). The later substeps' own limit
+# (dt_e / 2^k_e of the elements they update) already holds a cell's period inside its Courant limit, so the
+# margin is not needed for stability, and without it the 7N6 preview took 0.84x the element updates (4 356
+# steps, 0.530 of the updates against 4 216 and 0.653; time loop 34.0 against 38.8 s at 2 threads) and the
+# standard 214.3 against 228.1 s, all validation cases passing. But the full hard cases' tip penetration
+# (gate 0.2 of a cell) moved with it, and not monotonically: short_block_exit 0.319 / 0.109 / 0.105 / 0.105
+# / 0.108 / 0.108 and graded_ar10 0.109 / 0.321 / 0.195 / 0.195 / 0.168 / 0.168 at margins 1.0 / 1.05 / 1.1 /
+# 1.15 / 1.2 / 1.25 (session 22): which fine step a crushed axis cell meets the tip on decides it. Kept at
+# 1.25, the setting with the most headroom on both gates.
+LEVEL_MARGIN = 1.25
 # nodes within this many projectile radii of its bounding box stay at level 0. 4 until session 16; with
 # the calibrated gel (G 2.55 MPa, flow stress 0.8 MPa) the short-block hard case (7N6 918 m/s, 25 mm
 # block) subcycled with 4 put a tip node 0.24-0.29 of a cell inside an intact axis cell (gate 0.2; plain

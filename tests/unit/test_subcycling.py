@@ -12,7 +12,7 @@ global one are updated every 2nd or 4th step, their nodes moved at the end of ea
 import numpy as np
 import pytest
 
-from solver.kernels.subcycle import MAX_LEVEL, SUB_DT, SUB_ZONE, assign_levels, level_counts
+from solver.kernels.subcycle import LEVEL_MARGIN, MAX_LEVEL, SUB_DT, SUB_ZONE, assign_levels, level_counts
 from solver.mesh.block import box, graded_block
 from solver.model import build_model
 from solver.reference.materials import GELATIN_PRESETS, LEAD
@@ -60,14 +60,14 @@ def test_levels_follow_the_elements_the_projectile_zone_the_metal_and_the_ties()
     assert counts[0] > 0 and counts[MAX_LEVEL] > 0
     lo, hi = model.x[near_axis].min(axis=0) - 0.01, model.x[near_axis].max(axis=0) + 0.01
     inside = ((model.x >= lo) & (model.x <= hi)).all(axis=1)
-    # level k only where the element's own step is at least 1.25 x 2^k x the reference step
+    # level k only where the element's own step is at least LEVEL_MARGIN x 2^k x the reference step
     gel = model.material == 0           # (the lead is selective-reduced: level 0, its own time step)
     # (the reference step: the cycle's step over the safety factor)
     base = state[SUB_DT] / model.time_step_safety
     ratio = np.where(gel, elem_dt, np.inf) / base
-    assert (ratio[elem_level == 2] >= 1.25 * 4 * (1 - 1e-12)).all()
-    assert (ratio[elem_level == 1] >= 1.25 * 2 * (1 - 1e-12)).all()
-    assert (ratio[(elem_level == 0) & gel & ~inside[model.conn].any(axis=1)] < 1.25 * 2).all()
+    assert (ratio[elem_level == 2] >= LEVEL_MARGIN * 4 * (1 - 1e-12)).all()
+    assert (ratio[elem_level == 1] >= LEVEL_MARGIN * 2 * (1 - 1e-12)).all()
+    assert (ratio[(elem_level == 0) & gel & ~inside[model.conn].any(axis=1)] < LEVEL_MARGIN * 2).all()
     # the metal, and everything within 10 mm of the four nodes' box, at level 0
     assert (elem_level[model.material == 1] == 0).all()
     assert inside.any() and (node_level[inside] == 0).all()
