@@ -16,6 +16,7 @@ from solver.analysis.penetration import deepest_inside
 from solver.analysis.stressed_zone import stressed_zone
 from solver.analysis.trajectory import DEFAULT_STOP_SPEED, analyse_trajectory
 from solver.builder import CaseModel
+from solver.estimate import EXIT_FLIGHT_TIME
 from solver.output.vtkhdf import ResultWriter
 from solver.output.vtp import BrowserExporter
 from solver.presets import TUMBLE_YAW_DEG, accuracy_cautions
@@ -112,6 +113,7 @@ class CaseRecorder:
         self.speed = float(np.linalg.norm(case.impact_velocity))
         self.finish_reason = ""
         self.slow_since: float | None = None
+        self.rear_out_since: float | None = None      # first sample with the projectile's rear past the back face
         # deepest projectile node inside live gel so far, over the element size (sampled with
         # the histories; solver/analysis/penetration.py) and when/where it was
         self.max_inside = 0.0
@@ -225,6 +227,10 @@ class CaseRecorder:
             self.slow_since = sim.time if self.slow_since is None else self.slow_since
         else:
             self.slow_since = None
+        if self.h["bullet_rear_z"][-1] > self.case.block_length:
+            self.rear_out_since = sim.time if self.rear_out_since is None else self.rear_out_since
+        else:
+            self.rear_out_since = None        # (a rebound back into the block)
 
     def _live_projectile_nodes(self) -> np.ndarray:
         return live_projectile_nodes(self.case)
@@ -274,14 +280,16 @@ class CaseRecorder:
 
     # ---------------------------------------------------------------------------- stopping
     def finished(self) -> bool:
-        """The projectile stopped (for 50 us), or it left the block and cleared it by one length."""
+        """The projectile stopped (for 50 us), or it left the block and cleared it by one length or flew
+        EXIT_FLIGHT_TIME since its rear left (its exit velocity is taken where the rear crossed)."""
         h = self.h
         if not h["time"]:
             return False
         if self.slow_since is not None and h["time"][-1] - self.slow_since > 50e-6:
             self.finish_reason = "the projectile stopped"
             return True
-        if h["bullet_rear_z"][-1] > self.case.block_length + self.case.projectile.info.length:
+        if (h["bullet_rear_z"][-1] > self.case.block_length + self.case.projectile.info.length
+                or (self.rear_out_since is not None and h["time"][-1] - self.rear_out_since >= EXIT_FLIGHT_TIME)):
             self.finish_reason = "the projectile left the block"
             return True
         return False

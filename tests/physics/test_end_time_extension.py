@@ -1,11 +1,13 @@
 """A projectile still moving inside the block when the estimated end time is up has not stopped:
 the run goes on until it stops or leaves, up to END_TIME_CAP x the estimate, and where the cap ends
 it the result says the depth is a lower bound (solver/estimate.py, solver/run.py). A slow BB in a small block, so the
-run takes seconds."""
+run takes seconds. And a projectile that has left the block ends its run EXIT_FLIGHT_TIME after its rear left, or
+once it cleared the block by one length, whichever comes first (solver/case_recorder.py finished)."""
 import pytest
 
 import solver.estimate
-from solver.estimate import END_TIME_CAP
+from solver.estimate import END_TIME_CAP, EXIT_FLIGHT_TIME
+from solver.presets import PRESETS
 from solver.run import run_case
 from solver.scene import parse_scene
 
@@ -65,3 +67,23 @@ def test_a_scene_end_time_is_kept_exactly(tmp_path):
     assert s["timings"]["stop_reason"] == "end time reached"
     assert 0.05 * (1 - 1e-9) <= s["timings"]["end_time_ms"] < 0.051    # to within the last step
     assert s["headline"]["speed_at_end_m_s"] > 5.0       # a 50 us run: the BB is still moving
+
+
+def test_a_slow_exit_ends_its_flight_time_after_the_rear_left(tmp_path):
+    # a BB at 80 m/s through 10 mm leaves at 49.5 m/s (session 23): one length of its own (4.5 mm) would
+    # take it 91 us more, the exit flight time ends the run 50 us after its rear crossed the back face
+    scene = parse_scene({"title": "slow exit", "projectile": "bb-4.5", "impact_velocity_m_s": 80.0,
+                         "block": {"length_mm": 10, "width_mm": 20, "height_mm": 20}, "preset": "preview",
+                         "outputs": LEAN})
+    s = run_case(scene, tmp_path / "out")
+    h, t = s["headline"], s["timings"]
+    assert h["exited"] is True and t["stop_reason"] == "the projectile left the block"
+    length_mm = scene.projectile_info().length * 1e3          # a ball: its diameter
+    flown_us = (s["histories"]["time_ms"][-1] - h["exit_time_ms"]) * 1e3      # both from first contact
+    interval_us = PRESETS["preview"].history_interval * 1e6
+    assert EXIT_FLIGHT_TIME * 1e6 <= flown_us <= EXIT_FLIGHT_TIME * 1e6 + 2 * interval_us, flown_us
+    # its rear had not cleared the block by one length yet: the exit flight time ended it
+    rear_mm = s["histories"]["depth_mm"][-1] - length_mm
+    assert 10.0 < rear_mm < 10.0 + length_mm, rear_mm
+    # slow enough that one length takes longer than the exit flight time: the case the rule is for
+    assert h["exit_velocity_m_s"] < length_mm * 1e-3 / EXIT_FLIGHT_TIME, h["exit_velocity_m_s"]
