@@ -16,7 +16,6 @@ from solver.analysis.penetration import deepest_inside
 from solver.analysis.stressed_zone import stressed_zone
 from solver.analysis.trajectory import DEFAULT_STOP_SPEED, analyse_trajectory
 from solver.builder import CaseModel
-from solver.estimate import EXIT_FLIGHT_TIME
 from solver.output.vtkhdf import ResultWriter
 from solver.output.vtp import BrowserExporter
 from solver.presets import TUMBLE_YAW_DEG, accuracy_cautions
@@ -24,6 +23,13 @@ from solver.presets import TUMBLE_YAW_DEG, accuracy_cautions
 SYMMETRY_FACTOR = {"full": 1.0, "half": 2.0, "quarter": 4.0}
 ZONE_SAMPLES = 60          # stressed-zone samples over the run (besides snapshots)
 STOP_SPEED = 2.0           # m/s: below it the projectile counts as stopped
+# A projectile whose rear has left the block has its exit velocity (solver/analysis/trajectory.py takes it
+# where the rear crosses the back face): the run ends when it has cleared the block by one length of its
+# own or flown this long since its rear left, whichever comes first (`finished`). One length alone cost the
+# slow tumblers most: the 7N6 preview leaving at 80 m/s flew 0.33 ms of its 1.58 ms clear of the block
+# (21 % of the run), one leaving at 35 m/s 0.90 of 2.49 ms. The same span as a stop must last. (The end
+# time estimate, solver/estimate.py end_time, keeps the whole length: it also sets the cap.)
+EXIT_FLIGHT_TIME = 50e-6   # [s]
 MATERIAL_ID_GEL = 0
 
 

@@ -11,7 +11,7 @@ measured on the project's 2-core machine of 2026-12-12, stand in until then.
 Simulated time, when the scene does not give one, comes from a Poncelet penetration model
 m dv/dt = -(1/2 rho Cd A v^2 + A R) (physics_reference §5a/§5c) with constants that
 reproduce the FBI BB calibration: the projectile is followed until it stops, or exits the block
-and flies one more length of its own or EXIT_FLIGHT_TIME, whichever is shorter. Note: integrating m v dv/dx gives
+and flies one more length of its own. Note: integrating m v dv/dx gives
 x_max = (m / (rho Cd A)) ln(1 + rho Cd v0^2 / (2R)); physics_reference §5a writes 2m in front,
 which doubles the depth, so its R values (5-7 MPa) are too high: with Cd = 0.4 the BB standard
 (4.5 mm, 0.375 g, 179.8 m/s -> 85 mm) needs R = 1.95 MPa [D].
@@ -119,12 +119,6 @@ def poncelet_path(scene: Scene) -> tuple[float, float, float]:
 END_TIME_EXTENSION = 0.25
 END_TIME_CAP = 2.0
 MAX_END_TIME = 10e-3       # [s] as Scene.end_time_ms
-# A projectile whose rear has left the block has its exit velocity (solver/analysis/trajectory.py takes it
-# where the rear crosses the back face): the run ends when it has cleared the block by one length of its
-# own or flown this long since its rear left, whichever comes first (solver/case_recorder.py). One length
-# alone cost the slow tumblers most: the 7N6 preview leaving at 80 m/s flew 0.33 ms of its 1.58 ms clear of
-# the block (21 % of the run), one leaving at 35 m/s 0.90 of 2.49 ms. The same span as a stop must last.
-EXIT_FLIGHT_TIME = 50e-6   # [s]
 
 
 def end_time_cap(scene: Scene, t_end: float) -> float:
@@ -134,12 +128,16 @@ def end_time_cap(scene: Scene, t_end: float) -> float:
 
 def end_time(scene: Scene, path: tuple[float, float, float] | None = None) -> float:
     """Simulated time [s]: the scene's, or the Poncelet estimate with a 30 % margin (exits: plus
-    the time to fly one projectile length beyond the block, at most EXIT_FLIGHT_TIME); path:
-    poncelet_path(scene) if known."""
+    the time to fly one projectile length beyond the block); path: poncelet_path(scene) if known.
+    An exited run itself ends sooner (solver/case_recorder.py EXIT_FLIGHT_TIME); the estimate keeps the
+    whole length because it also sets the cap on a run that has not stopped (END_TIME_CAP): with
+    min(one length, 50 us) the cap of the full hard cases 7n6_1500, side_on_90 and spin_yaw_5, which run
+    into it, fell by 9-12 % (session 23: the 7N6 at 1500 m/s then ended at 1.656 ms, still moving at
+    15.5 m/s, where it had ended at 1.82 ms below 5 m/s)."""
     if scene.end_time_ms is not None:
         return scene.end_time_ms * 1e-3
     t, _, exit_speed = path if path is not None else poncelet_path(scene)
-    extra = min(scene.projectile_info().length / exit_speed, EXIT_FLIGHT_TIME) if exit_speed > 0 else 0.0
+    extra = scene.projectile_info().length / exit_speed if exit_speed > 0 else 0.0
     return min(MAX_END_TIME, 1.3 * t + extra)
 
 

@@ -6,7 +6,8 @@ once it cleared the block by one length, whichever comes first (solver/case_reco
 import pytest
 
 import solver.estimate
-from solver.estimate import END_TIME_CAP, EXIT_FLIGHT_TIME
+from solver.case_recorder import EXIT_FLIGHT_TIME
+from solver.estimate import END_TIME_CAP
 from solver.presets import PRESETS
 from solver.run import run_case
 from solver.scene import parse_scene
