@@ -23,13 +23,14 @@ from solver.presets import TUMBLE_YAW_DEG, accuracy_cautions
 SYMMETRY_FACTOR = {"full": 1.0, "half": 2.0, "quarter": 4.0}
 ZONE_SAMPLES = 60          # stressed-zone samples over the run (besides snapshots)
 STOP_SPEED = 2.0           # m/s: below it the projectile counts as stopped
+STOP_TIME = 50e-6          # [s] how long it must stay below STOP_SPEED to count as stopped
 # A projectile whose rear has left the block has its exit velocity (solver/analysis/trajectory.py takes it
 # where the rear crosses the back face): the run ends when it has cleared the block by one length of its
 # own or flown this long since its rear left, whichever comes first (`finished`). One length alone cost the
 # slow tumblers most: the 7N6 preview leaving at 80 m/s flew 0.33 ms of its 1.58 ms clear of the block
 # (21 % of the run), one leaving at 35 m/s 0.90 of 2.49 ms. The same span as a stop must last. (The end
 # time estimate, solver/estimate.py end_time, keeps the whole length: it also sets the cap.)
-EXIT_FLIGHT_TIME = 50e-6   # [s]
+EXIT_FLIGHT_TIME = STOP_TIME   # [s]
 MATERIAL_ID_GEL = 0
 
 
@@ -286,12 +287,12 @@ class CaseRecorder:
 
     # ---------------------------------------------------------------------------- stopping
     def finished(self) -> bool:
-        """The projectile stopped (for 50 us), or it left the block and cleared it by one length or flew
+        """The projectile stopped (for STOP_TIME), or it left the block and cleared it by one length or flew
         EXIT_FLIGHT_TIME since its rear left (its exit velocity is taken where the rear crossed)."""
         h = self.h
         if not h["time"]:
             return False
-        if self.slow_since is not None and h["time"][-1] - self.slow_since > 50e-6:
+        if self.slow_since is not None and h["time"][-1] - self.slow_since > STOP_TIME:
             self.finish_reason = "the projectile stopped"
             return True
         if (h["bullet_rear_z"][-1] > self.case.block_length + self.case.projectile.info.length
