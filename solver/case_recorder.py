@@ -12,6 +12,7 @@ import numpy as np
 
 from solver.analysis.channel import permanent_channel
 from solver.analysis.energy_deposit import energy_deposit_profile
+from solver.analysis.fragments import remnant_and_fragments
 from solver.analysis.penetration import deepest_inside
 from solver.analysis.stressed_zone import stressed_zone
 from solver.analysis.trajectory import DEFAULT_STOP_SPEED, analyse_trajectory
@@ -101,11 +102,14 @@ class CaseRecorder:
         self.initial_frontal_radius = _widest_radius(m.x0[mesh_nodes], centre, axis0)
         self.material_id = m.material.copy()
         self.is_gel = self.material_id == MATERIAL_ID_GEL
-        self.projectile_element_mass = m.vol0[case.projectile_element_ids] * m.mat_params[m.material[case.projectile_element_ids], 0]
+        self.element_mass = m.vol0 * m.mat_params[m.material, 0]       # [kg] of the model as built
+        self.projectile_element_mass = self.element_mass[case.projectile_element_ids]
+        self._pieces_cache: tuple | None = None     # (live projectile elements, remnant, fragments)
         self.h: dict[str, list[float]] = {k: [] for k in (
             "time", "bullet_front_z", "bullet_rear_z", "bullet_com_x", "bullet_com_y", "bullet_com_z",
             "bullet_vx", "bullet_vy", "bullet_vz", "bullet_axis_x", "bullet_axis_y", "bullet_axis_z",
             "bullet_wx", "bullet_wy", "bullet_wz", "bullet_kinetic_energy", "bullet_eroded_mass",
+            "bullet_fragment_mass",
             "energy_kinetic", "energy_internal", "energy_hourglass", "energy_bulk_viscous", "energy_contact",
             "energy_eroded", "energy_shed_kinetic", "energy_external_work", "energy_balance_error", "time_step")}
         self.zone: dict[str, list[float]] = {"time": [], "max_diameter": [], "section_diameter": []}
@@ -133,18 +137,47 @@ class CaseRecorder:
         return max(min(upcoming), 0.0)
 
     def _live_projectile(self) -> tuple[np.ndarray, np.ndarray]:
-        """(nodes, masses) of the projectile that live elements still hold: shed fragments (nodes
-        of eroded lead or jacket) fly on but are no longer the bullet (a fragment far ahead must
-        not count as the bullet's depth)."""
+        """(nodes, masses) of the projectile's remnant: of the pieces its live elements form, the
+        heaviest (solver/analysis/fragments.py). Shed debris (nodes of eroded lead or jacket) and the
+        fragments that broke away fly on but are no longer the bullet: a fragment far ahead must not
+        count as the bullet's depth, nor a core that left the block as the jacket's exit."""
+        if self.case.rigid is not None:
+            return self.p_nodes, self.p_mass
+        m = self.case.model
+        remnant, fragments = self._pieces()
+        if len(remnant) in (0, len(self.case.projectile_element_ids)):    # intact, or nothing left: all nodes
+            return self.p_nodes, self.p_mass
+        nodes = np.unique(m.conn[remnant])
+        return nodes, m.mass[nodes]
+
+    def _held_projectile(self) -> tuple[np.ndarray, np.ndarray]:
+        """(nodes, masses) that any live projectile element holds: the remnant and its fragments."""
         if self.case.rigid is not None:
             return self.p_nodes, self.p_mass
         m = self.case.model
         elements = self.case.projectile_element_ids
         live = elements[m.alive[elements] > 0]
-        if len(live) in (0, len(elements)):       # intact, or nothing left: all nodes
+        if len(live) in (0, len(elements)):
             return self.p_nodes, self.p_mass
         nodes = np.unique(m.conn[live])
         return nodes, m.mass[nodes]
+
+    def _pieces(self) -> tuple[np.ndarray, list[np.ndarray]]:
+        """(remnant element ids, fragments' element ids) of the live projectile elements, found again
+        only when an element eroded since the last call (elements only ever erode)."""
+        m = self.case.model
+        elements = self.case.projectile_element_ids
+        live = elements[m.alive[elements] > 0]
+        if self._pieces_cache is None or self._pieces_cache[0] != len(live):
+            self._pieces_cache = (len(live), *remnant_and_fragments(m.conn, live, self.element_mass[live]))
+        return self._pieces_cache[1], self._pieces_cache[2]
+
+    def _fragment_mass(self) -> float:
+        """Mass [kg, whole body] of the live pieces that broke away from the remnant."""
+        if self.case.rigid is not None:
+            return 0.0
+        _, fragments = self._pieces()
+        return float(sum(self.element_mass[f].sum() for f in fragments) * self.factor)
 
     def _projectile_state(self, live=None):
         m = self.case.model
@@ -170,26 +203,31 @@ class CaseRecorder:
             inertia = (w[:, None, None] * ((r * r).sum(axis=1)[:, None, None] * np.eye(3)
                                            - r[:, :, None] * r[:, None, :])).sum(axis=0)
             omega = np.linalg.solve(inertia, L)
-        kinetic = 0.5 * (w * (m.v[p] ** 2).sum(axis=1)).sum() * self.factor
-        return com, vel, axis, omega, kinetic
+        return com, vel, axis, omega
+
+    def _kinetic_energy(self) -> float:
+        """Kinetic energy [J, whole body] of all the projectile's live pieces, the fragments with the
+        remnant: what a fragment carries out of the block is not deposited in the gel."""
+        m = self.case.model
+        p, w = self._held_projectile()
+        return 0.5 * float((w * (m.v[p] ** 2).sum(axis=1)).sum()) * self.factor
 
     def frontal_area_ratio(self) -> float:
         """Frontal (presented) area of the deformed projectile over its initial one: the widest
-        radius of its nodes that a live element still holds, about the line through its centre
+        radius of its remnant's nodes (fragments that broke away are not its face), about the line through its centre
         of mass along its velocity, over the same radius of the undeformed mesh at t = 0 (a
         mushroomed V-MAX: ≥ 1.5 in issue #3). Over the mesh's own radius, not the nominal a: the
         BB's faceted sphere mesh puts its widest nodes 2.3 % outside a, which read as a 4.6 %
         larger area on a ball that never deformed (session 18)."""
         m = self.case.model
-        com, vel, _, _, _ = self._projectile_state()
+        com, vel, _, _ = self._projectile_state()
         direction = vel / max(np.linalg.norm(vel), 1e-300)
         if not np.isfinite(direction).all() or np.linalg.norm(vel) == 0.0:
             direction = self.case.impact_velocity / np.linalg.norm(self.case.impact_velocity)
         elements = self.case.projectile_element_ids
-        live_nodes = np.unique(m.conn[elements[m.alive[elements] > 0]])
-        if len(live_nodes) == 0:
+        if not (m.alive[elements] > 0).any():
             return 0.0
-        radius = _widest_radius(m.x[live_nodes], com, direction)
+        radius = _widest_radius(m.x[self._live_projectile()[0]], com, direction)
         return (radius / self.initial_frontal_radius) ** 2
 
     def sample(self, sim) -> None:
@@ -204,7 +242,8 @@ class CaseRecorder:
     def _record_history(self, sim) -> None:
         m = self.case.model
         live = self._live_projectile()
-        com, vel, axis, omega, kinetic = self._projectile_state(live)
+        com, vel, axis, omega = self._projectile_state(live)
+        kinetic = self._kinetic_energy()
         z = m.x[live[0], 2]
         a = sim.audit()
         eroded_mass = float(self.projectile_element_mass[m.alive[self.case.projectile_element_ids] <= 0].sum()
@@ -216,6 +255,7 @@ class CaseRecorder:
                            ("bullet_axis_x", axis[0]), ("bullet_axis_y", axis[1]), ("bullet_axis_z", axis[2]),
                            ("bullet_wx", omega[0]), ("bullet_wy", omega[1]), ("bullet_wz", omega[2]),
                            ("bullet_kinetic_energy", kinetic), ("bullet_eroded_mass", eroded_mass),
+                           ("bullet_fragment_mass", self._fragment_mass()),
                            ("energy_kinetic", a.kinetic * f), ("energy_internal", a.internal * f),
                            ("energy_hourglass", a.hourglass * f), ("energy_bulk_viscous", a.bulk_viscous * f),
                            ("energy_contact", a.contact * f), ("energy_eroded", a.eroded_internal * f),
@@ -310,7 +350,7 @@ class CaseRecorder:
         units = {k: ("s" if k in ("time", "time_step") else "m" if k.startswith("bullet_") and k[-2:] in ("_z", "_x", "_y")
                      and "axis" not in k else "1" if "axis" in k or k == "energy_balance_error"
                      else "m/s" if k in ("bullet_vx", "bullet_vy", "bullet_vz") else "rad/s" if k.startswith("bullet_w")
-                     else "kg" if k == "bullet_eroded_mass" else "J") for k in h}
+                     else "kg" if k in ("bullet_eroded_mass", "bullet_fragment_mass") else "J") for k in h}
         velocity = np.stack([h["bullet_vx"], h["bullet_vy"], h["bullet_vz"]], axis=1)
         axis = np.stack([h["bullet_axis_x"], h["bullet_axis_y"], h["bullet_axis_z"]], axis=1)
         traj = analyse_trajectory(h["time"], h["bullet_front_z"], velocity, axis, L, rear_z=h["bullet_rear_z"])
@@ -341,7 +381,9 @@ class CaseRecorder:
         max_yaw = float(np.nanmax(traj.yaw_deg))
         headline = {
             "exited": traj.exited,
-            "depth_of_penetration_mm": None if traj.exited else _r(traj.stopping_depth * 1e3, 1),
+            # the remnant's (its heaviest piece, solver/analysis/fragments.py); a remnant stuck in the
+            # back face reaches no deeper than the block
+            "depth_of_penetration_mm": None if traj.exited else _r(min(traj.stopping_depth, L) * 1e3, 1),
             "max_depth_mm": _r(min(traj.max_depth, L) * 1e3, 1),
             "exit_velocity_m_s": _r(traj.exit_speed, 1) if traj.exited else None,
             "exit_time_ms": _r(traj.exit_time * 1e3, 4) if traj.exited else None,
@@ -354,6 +396,7 @@ class CaseRecorder:
             "max_stressed_zone_diameter_mm": _r(float(zone_max.max()) * 1e3 if len(zone_max) else 0.0, 1),
             "energy_deposited_J": _r(float(ke[0] - ke[-1]), 2),
             "eroded_projectile_mass_fraction": _r(float(h["bullet_eroded_mass"][-1] / case.projectile.info.mass), 5),
+            **self._fragments_headline(),
             "max_energy_balance_error": _r(float(np.abs(h["energy_balance_error"]).max()), 5),
             # the most energy the contact had put in (its booked energy below zero) over the initial
             # energy: the balance counts contact work as an energy of the system (as LS-DYNA counts
@@ -413,6 +456,29 @@ class CaseRecorder:
             "timings": timings,
         }
         return summary
+
+    def _fragments_headline(self, listed: int = 5) -> dict:
+        """The pieces that broke away from the remnant at the end of the run: how many and how heavy
+        in all, and the heaviest `listed` of them each with its mass, speed, depth reached (its front,
+        within the block) and whether it left the block. Counts are of the model's part (a fragment
+        off the axis of a quarter model stands for four); masses are of the whole body."""
+        if self.case.rigid is not None:
+            return {"fragment_count": 0, "fragment_mass_fraction": 0.0, "fragments": []}
+        m = self.case.model
+        L = self.case.block_length
+        _, fragments = self._pieces()
+        listing = []
+        for elements in fragments[:listed]:
+            nodes = np.unique(m.conn[elements])
+            w = m.mass[nodes]
+            z = m.x[nodes, 2]
+            speed = float(np.linalg.norm((w[:, None] * m.v[nodes]).sum(axis=0) / w.sum()))
+            listing.append({"mass_g": _r(float(self.element_mass[elements].sum()) * self.factor * 1e3, 4),
+                            "speed_m_s": _r(speed, 1), "depth_mm": _r(min(max(float(z.max()), 0.0), L) * 1e3, 1),
+                            "exited": bool(z.min() > L)})
+        return {"fragment_count": len(fragments),
+                "fragment_mass_fraction": _r(self._fragment_mass() / self.case.projectile.info.mass, 5),
+                "fragments": listing}
 
     def _plots(self, traj, zone_t, zone_max, zone_mid, depth_edges, dedx) -> list[dict]:
         files = [{"name": "result.vtkhdf", "role": "result", "description": "temporal VTKHDF result for ParaView"}]

@@ -184,6 +184,20 @@ function rigidCheckNotice(check) {
     h("a", { class: "btn", href: `index.html?from=${encodeURIComponent(id)}` }, "Edit the inputs and resubmit"));
 }
 
+function fragmentsNotice(headline) {
+  // pieces that broke away from the bullet (solver/analysis/fragments.py): the headline is the remnant's
+  const frags = headline?.fragments;
+  if (!Array.isArray(frags) || !frags.length) return null;
+  const n = headline.fragment_count ?? frags.length;
+  return h("div", { class: "notice", id: "fragments" },
+    h("h2", {}, `The bullet broke up: ${n} piece${n === 1 ? "" : "s"} broke away`),
+    h("p", {}, `Together ${fmt(100 * (headline.fragment_mass_fraction ?? 0), 3)} % of the bullet's mass. `
+      + "The depth, speed, yaw and exit above are those of its heaviest piece. "
+      + (n > frags.length ? `The ${frags.length} heaviest:` : "")),
+    h("ul", {}, ...frags.map((f) => h("li", {}, `${fmt(f.mass_g, 3)} g at ${fmt(f.speed_m_s, 3)} m/s, `
+      + (f.exited ? "left the block" : `reached ${fmt(f.depth_mm, 3)} mm`)))));
+}
+
 function accuracyNotice(cautions) {
   // what this preset's result cannot be trusted for (solver/presets.py accuracy_cautions)
   if (!Array.isArray(cautions) || !cautions.length) return null;
@@ -225,7 +239,8 @@ async function showResults() {
 
   const caution = rigidCheckNotice(res.headline?.rigid_check);
   const accuracy = accuracyNotice(res.headline?.accuracy_cautions);
-  body.replaceChildren(...[caution, accuracy, headline, grid, viewerCard, sectionsCard, downloadsCard(files), detailsCard(res, inp)]
+  const fragments = fragmentsNotice(res.headline);
+  body.replaceChildren(...[caution, accuracy, headline, fragments, grid, viewerCard, sectionsCard, downloadsCard(files), detailsCard(res, inp)]
     .filter(Boolean));
   renderPlots(grid, [{
     label: caseLabel(inp, bullets, id), summary: res, blockLengthMm: inp.block?.length_mm, massG: bullet?.mass_g,

@@ -37,6 +37,9 @@ export const KNOWN = {
   energy_deposited_J: { label: "Energy left in the gelatin", digits: 3 },
   max_yaw_deg: { label: "Largest yaw", digits: 3, note: "angle between bullet axis and flight path" },
   neck_length_mm: { label: "Neck length", digits: 3, note: "depth where the yaw passes 10°" },
+  fragment_count: { label: "Fragments broken away", digits: 3,
+    note: "pieces that broke off the bullet; depth, speed and exit above are its heaviest piece's" },
+  fragment_mass_fraction: { label: "Mass in fragments", digits: 3, note: "fraction of the bullet's mass" },
   // histories
   time_ms: { label: "Time since impact" },
   depth_mm: { label: "Depth of the bullet tip" },
