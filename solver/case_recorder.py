@@ -25,9 +25,10 @@ SYMMETRY_FACTOR = {"full": 1.0, "half": 2.0, "quarter": 4.0}
 ZONE_SAMPLES = 60          # stressed-zone samples over the run (besides snapshots)
 STOP_SPEED = 2.0           # m/s: below it the projectile counts as stopped
 STOP_TIME = 50e-6          # [s] how long it must stay below STOP_SPEED to count as stopped
-# A projectile whose rear has left the block has its exit velocity (solver/analysis/trajectory.py takes it
-# where the rear crosses the back face): the run ends when it has cleared the block by one length of its
-# own or flown this long since its rear left, whichever comes first (`finished`). One length alone cost the
+# A projectile that has left the block has its exit velocity (solver/analysis/trajectory.py takes it where
+# the rear crosses the back face, or at the first sample wholly outside a side face): the run ends when it has
+# cleared the back face by one length of its own or flown this long since it left, whichever comes first
+# (`finished`). One length alone cost the
 # slow tumblers most: the 7N6 preview leaving at 80 m/s flew 0.33 ms of its 1.58 ms clear of the block
 # (21 % of the run), one leaving at 35 m/s 0.90 of 2.49 ms. The same span as a stop must last. (The end
 # time estimate, solver/estimate.py end_time, keeps the whole length: it also sets the cap.)
@@ -109,7 +110,7 @@ class CaseRecorder:
             "time", "bullet_front_z", "bullet_rear_z", "bullet_com_x", "bullet_com_y", "bullet_com_z",
             "bullet_vx", "bullet_vy", "bullet_vz", "bullet_axis_x", "bullet_axis_y", "bullet_axis_z",
             "bullet_wx", "bullet_wy", "bullet_wz", "bullet_kinetic_energy", "bullet_eroded_mass",
-            "bullet_fragment_mass",
+            "bullet_fragment_mass", "bullet_outside",
             "energy_kinetic", "energy_internal", "energy_hourglass", "energy_bulk_viscous", "energy_contact",
             "energy_eroded", "energy_shed_kinetic", "energy_external_work", "energy_balance_error", "time_step")}
         self.zone: dict[str, list[float]] = {"time": [], "max_diameter": [], "section_diameter": []}
@@ -124,7 +125,16 @@ class CaseRecorder:
         self.speed = float(np.linalg.norm(case.impact_velocity))
         self.finish_reason = ""
         self.slow_since: float | None = None
-        self.rear_out_since: float | None = None      # first sample with the projectile's rear past the back face
+        self.out_since: float | None = None      # first sample with the projectile out of the block (`_outside`)
+        # the block's initial box (whole body: a reduced model's cut planes mirrored), for a projectile that
+        # leaves through a side face (an oblique shot) as well as through the back
+        gel_nodes = np.unique(m.conn[case.gel_element_ids])
+        self.block_lo = m.x0[gel_nodes].min(axis=0)
+        self.block_hi = m.x0[gel_nodes].max(axis=0)
+        if case.symmetry in ("half", "quarter"):
+            self.block_lo[1] = -self.block_hi[1]
+        if case.symmetry == "quarter":
+            self.block_lo[0] = -self.block_hi[0]
         # deepest projectile node inside live gel so far, over the element size (sampled with
         # the histories; solver/analysis/penetration.py) and when/where it was
         self.max_inside = 0.0
@@ -256,6 +266,7 @@ class CaseRecorder:
                            ("bullet_wx", omega[0]), ("bullet_wy", omega[1]), ("bullet_wz", omega[2]),
                            ("bullet_kinetic_energy", kinetic), ("bullet_eroded_mass", eroded_mass),
                            ("bullet_fragment_mass", self._fragment_mass()),
+                           ("bullet_outside", float(self._outside(live[0]))),
                            ("energy_kinetic", a.kinetic * f), ("energy_internal", a.internal * f),
                            ("energy_hourglass", a.hourglass * f), ("energy_bulk_viscous", a.bulk_viscous * f),
                            ("energy_contact", a.contact * f), ("energy_eroded", a.eroded_internal * f),
@@ -274,10 +285,20 @@ class CaseRecorder:
             self.slow_since = sim.time if self.slow_since is None else self.slow_since
         else:
             self.slow_since = None
-        if self.h["bullet_rear_z"][-1] > self.case.block_length:
-            self.rear_out_since = sim.time if self.rear_out_since is None else self.rear_out_since
+        if self.h["bullet_outside"][-1] > 0.0:
+            self.out_since = sim.time if self.out_since is None else self.out_since
         else:
-            self.rear_out_since = None        # (a rebound back into the block)
+            self.out_since = None        # (a rebound back into the block)
+
+    def _outside(self, nodes: np.ndarray) -> bool:
+        """Every one of the projectile's `nodes` lies beyond the block's back face or outside its sides
+        (solver/analysis/trajectory.py: it has left the block). One in front of the front face does not
+        count: a projectile that bounces back out of its entry hole rebounded, it did not pass through."""
+        x = self.case.model.x[nodes]
+        lo, hi = self.block_lo, self.block_hi
+        out = ((x[:, 0] < lo[0]) | (x[:, 0] > hi[0]) | (x[:, 1] < lo[1]) | (x[:, 1] > hi[1])
+               | (x[:, 2] > hi[2]))
+        return bool(out.all())
 
     def _live_projectile_nodes(self) -> np.ndarray:
         return live_projectile_nodes(self.case)
@@ -327,8 +348,9 @@ class CaseRecorder:
 
     # ---------------------------------------------------------------------------- stopping
     def finished(self) -> bool:
-        """The projectile stopped (for STOP_TIME), or it left the block and cleared it by one length or flew
-        EXIT_FLIGHT_TIME since its rear left (its exit velocity is taken where the rear crossed)."""
+        """The projectile stopped (for STOP_TIME), or it left the block and cleared the back face by one length
+        or flew EXIT_FLIGHT_TIME since it left, through the back or a side (`_outside`; its exit velocity is
+        taken where it left)."""
         h = self.h
         if not h["time"]:
             return False
@@ -336,7 +358,7 @@ class CaseRecorder:
             self.finish_reason = "the projectile stopped"
             return True
         if (h["bullet_rear_z"][-1] > self.case.block_length + self.case.projectile.info.length
-                or (self.rear_out_since is not None and h["time"][-1] - self.rear_out_since >= EXIT_FLIGHT_TIME)):
+                or (self.out_since is not None and h["time"][-1] - self.out_since >= EXIT_FLIGHT_TIME)):
             self.finish_reason = "the projectile left the block"
             return True
         return False
@@ -350,10 +372,12 @@ class CaseRecorder:
         units = {k: ("s" if k in ("time", "time_step") else "m" if k.startswith("bullet_") and k[-2:] in ("_z", "_x", "_y")
                      and "axis" not in k else "1" if "axis" in k or k == "energy_balance_error"
                      else "m/s" if k in ("bullet_vx", "bullet_vy", "bullet_vz") else "rad/s" if k.startswith("bullet_w")
-                     else "kg" if k in ("bullet_eroded_mass", "bullet_fragment_mass") else "J") for k in h}
+                     else "kg" if k in ("bullet_eroded_mass", "bullet_fragment_mass")
+                     else "1" if k == "bullet_outside" else "J") for k in h}
         velocity = np.stack([h["bullet_vx"], h["bullet_vy"], h["bullet_vz"]], axis=1)
         axis = np.stack([h["bullet_axis_x"], h["bullet_axis_y"], h["bullet_axis_z"]], axis=1)
-        traj = analyse_trajectory(h["time"], h["bullet_front_z"], velocity, axis, L, rear_z=h["bullet_rear_z"])
+        traj = analyse_trajectory(h["time"], h["bullet_front_z"], velocity, axis, L, rear_z=h["bullet_rear_z"],
+                                  outside=h["bullet_outside"])
         zone_t = np.asarray(self.zone["time"])
         zone_max = np.asarray(self.zone["max_diameter"])
         zone_mid = np.asarray(self.zone["section_diameter"])
@@ -386,6 +410,7 @@ class CaseRecorder:
             "depth_of_penetration_mm": None if traj.exited else _r(min(traj.stopping_depth, L) * 1e3, 1),
             "max_depth_mm": _r(min(traj.max_depth, L) * 1e3, 1),
             "exit_velocity_m_s": _r(traj.exit_speed, 1) if traj.exited else None,
+            "exit_face": traj.exit_face,
             "exit_time_ms": _r(traj.exit_time * 1e3, 4) if traj.exited else None,
             "impact_velocity_m_s": scene.impact_velocity_m_s,
             "time_in_gelatin_ms": _r((traj.exit_time if traj.exited else h["time"][-1] - traj.contact_time) * 1e3, 4),

@@ -10,8 +10,12 @@ Measures (seed paper Fig. 5 and the 7N6 discussion):
 * neck length: the depth at which yaw first exceeds 10 degrees (Korac et al. 2001: the 7N6 "neck" of
   minimal disruption over the first 8-11 cm), linearly interpolated between samples;
 * exit: the bullet's rear (smallest z of any bullet node) passes the back face z = L -> exit time and
-  exit speed; otherwise the stopping depth (where the speed first falls below `stop_speed`, or the final
-  depth if it never does).
+  exit speed; or, when `outside` is given (per sample: every bullet node beyond the back face or outside a
+  side face, solver/case_recorder.py), the first sample wholly outside comes before the rear crosses the back
+  face -> it left through a side (an oblique shot: the 45 deg hard case's 7N6 left the 150 mm wide block's side
+  at 0.18 ms and 306 m/s, and crossed the plane z = L in the air 2.8 ms later, which was taken as its exit);
+  otherwise the stopping depth (where the speed first falls below `stop_speed`, or the final depth if it
+  never does).
 
 Times are measured from the first contact (leading point reaches z = 0) when `relative_to_contact`.
 """
@@ -29,6 +33,7 @@ HISTORY_KEYS = {
     "time": "time",
     "front_z": "bullet_front_z",
     "rear_z": "bullet_rear_z",
+    "outside": "bullet_outside",
     "com_z": "bullet_com_z",
     "velocity": ("bullet_vx", "bullet_vy", "bullet_vz"),
     "axis": ("bullet_axis_x", "bullet_axis_y", "bullet_axis_z"),
@@ -70,11 +75,12 @@ class Trajectory:
     exited: bool
     exit_time: float            # nan unless exited
     exit_speed: float           # nan unless exited
+    exit_face: str | None       # "back" or "side"; None unless exited
     stopping_depth: float       # nan if exited
     max_depth: float
 
 
-def analyse_trajectory(time, front_z, velocity, axis, block_length: float, rear_z=None,
+def analyse_trajectory(time, front_z, velocity, axis, block_length: float, rear_z=None, outside=None,
                        stop_speed: float = DEFAULT_STOP_SPEED, relative_to_contact: bool = True) -> Trajectory:
     """Trajectory measures from histories; `velocity`/`axis` are (n, 3), the rest (n,).
 
@@ -96,6 +102,12 @@ def analyse_trajectory(time, front_z, velocity, axis, block_length: float, rear_
 
     rear = front_z if rear_z is None else np.asarray(rear_z, float)
     exit_time = first_crossing(t, rear, block_length)
+    exit_face = "back" if np.isfinite(exit_time) else None
+    if outside is not None:
+        # wholly outside after the first contact (before it, the bullet is in front of the block)
+        out = np.flatnonzero((np.asarray(outside, float) > 0.0) & (np.maximum.accumulate(front_z) >= 0.0))
+        if len(out) and not (exit_face == "back" and exit_time <= t[out[0]]) and not rear[out[0]] > block_length:
+            exit_time, exit_face = float(t[out[0]]), "side"
     exited = bool(np.isfinite(exit_time))
     if exited:
         exit_speed = float(np.interp(exit_time, t, speed))
@@ -105,7 +117,7 @@ def analyse_trajectory(time, front_z, velocity, axis, block_length: float, rear_
         slow = np.flatnonzero(in_block & (speed < stop_speed))
         stopping_depth = float(depth[slow[0]] if len(slow) else depth[-1])
     return Trajectory(time=t, depth=depth, speed=speed, yaw_deg=yaw, contact_time=contact_time,
-                      neck_length=neck, exited=exited, exit_time=exit_time, exit_speed=exit_speed,
+                      neck_length=neck, exited=exited, exit_time=exit_time, exit_speed=exit_speed, exit_face=exit_face,
                       stopping_depth=stopping_depth, max_depth=float(depth.max()))
 
 
@@ -114,4 +126,5 @@ def trajectory_from_histories(histories: dict, block_length: float, **kwargs) ->
     k = HISTORY_KEYS
     stack = lambda names: np.stack([histories[n] for n in names], axis=1)  # noqa: E731
     return analyse_trajectory(histories[k["time"]], histories[k["front_z"]], stack(k["velocity"]),
-                              stack(k["axis"]), block_length, rear_z=histories.get(k["rear_z"]), **kwargs)
+                              stack(k["axis"]), block_length, rear_z=histories.get(k["rear_z"]),
+                              outside=histories.get(k["outside"]), **kwargs)

@@ -2,7 +2,8 @@
 the run goes on until it stops or leaves, up to END_TIME_CAP x the estimate, and where the cap ends
 it the result says the depth is a lower bound (solver/estimate.py, solver/run.py). A slow BB in a small block, so the
 run takes seconds. And a projectile that has left the block ends its run EXIT_FLIGHT_TIME after its rear left, or
-once it cleared the block by one length, whichever comes first (solver/case_recorder.py finished)."""
+once it cleared the block by one length, whichever comes first (solver/case_recorder.py finished); one that
+leaves through a side face has exited there (solver/analysis/trajectory.py)."""
 import pytest
 
 import solver.estimate
@@ -88,3 +89,26 @@ def test_a_slow_exit_ends_its_flight_time_after_the_rear_left(tmp_path):
     assert 10.0 < rear_mm < 10.0 + length_mm, rear_mm
     # slow enough that one length takes longer than the exit flight time: the case the rule is for
     assert h["exit_velocity_m_s"] < length_mm * 1e-3 / EXIT_FLIGHT_TIME, h["exit_velocity_m_s"]
+    assert h["exit_face"] == "back"
+
+
+def test_a_projectile_that_leaves_through_a_side_exits_there_and_its_run_ends(tmp_path):
+    # a BB at 45 deg obliquity into a block 20 mm wide leaves through its side at 231.6 m/s, 0.066 ms after
+    # contact, 19.0 mm deep; its run ends at 0.116 ms after 394 steps (session 24). Before, only the rear's
+    # crossing of the plane z = L was an exit: this ball was taken to exit at 0.283 ms, 40.0 mm deep (in the
+    # air), after 950 steps; the 45 deg hard case's 7N6 (full, on a narrower preview mesh tried in session
+    # 24) left the 150 mm block's side at 0.18 ms and 306 m/s and was taken to exit at 3.01 ms, at the cap
+    scene = parse_scene({"title": "side exit", "projectile": "bb-4.5", "impact_velocity_m_s": 300.0,
+                         "obliquity_deg": 45.0, "block": {"length_mm": 40, "width_mm": 20, "height_mm": 20},
+                         "preset": "preview", "outputs": LEAN})
+    s = run_case(scene, tmp_path / "out")
+    h, t = s["headline"], s["timings"]
+    assert h["exited"] is True and h["exit_face"] == "side"
+    assert t["stop_reason"] == "the projectile left the block"
+    assert h["max_depth_mm"] < 40.0 - scene.projectile_info().length * 1e3        # never near the back face
+    flown_us = (s["histories"]["time_ms"][-1] - h["exit_time_ms"]) * 1e3
+    interval_us = PRESETS["preview"].history_interval * 1e6
+    assert EXIT_FLIGHT_TIME * 1e6 <= flown_us <= EXIT_FLIGHT_TIME * 1e6 + 2 * interval_us, flown_us
+    # it kept the speed it left with: no gel in its way after the exit
+    assert s["histories"]["speed_m_s"][-1] == pytest.approx(h["exit_velocity_m_s"], rel=0.01)
+    assert 0.0 < h["exit_velocity_m_s"] < 300.0

@@ -63,3 +63,25 @@ def test_from_histories_uses_the_documented_names():
          **{f"bullet_axis_{c}": axis[:, i] for i, c in enumerate("xyz")}}
     tr = trajectory_from_histories(h, L)
     assert tr.exited and tr.neck_length == pytest.approx(0.125, abs=1e-3)
+
+
+def test_a_bullet_that_leaves_through_a_side_exits_there_not_where_it_crosses_the_back_plane_in_the_air():
+    # an oblique shot: out of the block's side at 0.2 ms, across the plane z = L in free flight later
+    t, front, velocity, axis = straight_shot()
+    outside = (t >= 0.2e-3).astype(float)
+    tr = analyse_trajectory(t, front, velocity, axis, L, rear_z=front - BULLET, outside=outside)
+    assert tr.exited and tr.exit_face == "side"
+    assert tr.exit_time == pytest.approx(0.2e-3 + START / V0, abs=1e-6)      # from the first contact
+    assert tr.exit_speed == pytest.approx(V0)
+
+
+def test_the_outside_flag_keeps_a_back_face_exit_where_the_rear_crossed():
+    t, front, velocity, axis = straight_shot()
+    rear = front - BULLET
+    outside = (rear > L).astype(float)                       # wholly beyond the back face, nothing else
+    tr = analyse_trajectory(t, front, velocity, axis, L, rear_z=rear, outside=outside)
+    assert tr.exit_face == "back"
+    assert tr.exit_time == pytest.approx((L + BULLET) / V0, rel=1e-4)        # interpolated as without the flag
+    # outside before the first contact (in front of the block) is not an exit
+    early = np.where(front < 0.0, 1.0, outside)
+    assert analyse_trajectory(t, front, velocity, axis, L, rear_z=rear, outside=early).exit_face == "back"

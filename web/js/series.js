@@ -118,8 +118,10 @@ export function headlineItems(headline, histories) {
     delete hl[key];
   };
   if (exited) {
-    add("exit_velocity_m_s", { primary: true, note: "the bullet passed through the block" });
-    add("residual_velocity_m_s", { primary: true, note: "the bullet passed through the block" });
+    const through = hl.exit_face === "side" ? "the bullet left the block through a side face"
+      : "the bullet passed through the block";
+    add("exit_velocity_m_s", { primary: true, note: through });
+    add("residual_velocity_m_s", { primary: true, note: through });
     delete hl.depth_of_penetration_mm;
   } else {
     add("depth_of_penetration_mm", { primary: true, note: hl.speed_at_end_m_s != null
