@@ -87,7 +87,6 @@ class CaseRecorder:
         self.last_snapshot_time = -1.0
         p = case.projectile_node_ids
         self.p_nodes = p
-        self.p_mass = m.mass[p]
         # nose and tail groups (by position along the initial axis) define the bullet axis
         axis0 = case.impact_velocity / np.linalg.norm(case.impact_velocity)
         if case.rigid is None:
@@ -105,7 +104,7 @@ class CaseRecorder:
         self.is_gel = self.material_id == MATERIAL_ID_GEL
         self.element_mass = m.vol0 * m.mat_params[m.material, 0]       # [kg] of the model as built
         self.projectile_element_mass = self.element_mass[case.projectile_element_ids]
-        self._pieces_cache: tuple | None = None     # (live projectile elements, remnant, fragments)
+        self._pieces_cache: dict | None = None      # _pieces(), keyed by the count of live projectile elements
         self.h: dict[str, list[float]] = {k: [] for k in (
             "time", "bullet_front_z", "bullet_rear_z", "bullet_com_x", "bullet_com_y", "bullet_com_z",
             "bullet_vx", "bullet_vy", "bullet_vz", "bullet_axis_x", "bullet_axis_y", "bullet_axis_z",
@@ -151,43 +150,35 @@ class CaseRecorder:
         heaviest (solver/analysis/fragments.py). Shed debris (nodes of eroded lead or jacket) and the
         fragments that broke away fly on but are no longer the bullet: a fragment far ahead must not
         count as the bullet's depth, nor a core that left the block as the jacket's exit."""
-        if self.case.rigid is not None:
-            return self.p_nodes, self.p_mass
-        m = self.case.model
-        remnant, fragments = self._pieces()
-        if len(remnant) in (0, len(self.case.projectile_element_ids)):    # intact, or nothing left: all nodes
-            return self.p_nodes, self.p_mass
-        nodes = np.unique(m.conn[remnant])
-        return nodes, m.mass[nodes]
+        nodes = self._pieces()["remnant_nodes"]
+        return nodes, self.case.model.mass[nodes]
 
     def _held_projectile(self) -> tuple[np.ndarray, np.ndarray]:
         """(nodes, masses) that any live projectile element holds: the remnant and its fragments."""
-        if self.case.rigid is not None:
-            return self.p_nodes, self.p_mass
+        nodes = self._pieces()["held_nodes"]
+        return nodes, self.case.model.mass[nodes]
+
+    def _pieces(self) -> dict:
+        """The live projectile's pieces: "remnant" and "fragments" (element ids, heaviest first),
+        "remnant_nodes" and "held_nodes" (all the projectile's nodes while it is intact, or once
+        nothing is left) and "fragment_mass" [kg, whole body]; found again only when an element
+        eroded since the last call (elements only ever erode). A rigid body is one piece."""
         m = self.case.model
         elements = self.case.projectile_element_ids
-        live = elements[m.alive[elements] > 0]
-        if len(live) in (0, len(elements)):
-            return self.p_nodes, self.p_mass
-        nodes = np.unique(m.conn[live])
-        return nodes, m.mass[nodes]
-
-    def _pieces(self) -> tuple[np.ndarray, list[np.ndarray]]:
-        """(remnant element ids, fragments' element ids) of the live projectile elements, found again
-        only when an element eroded since the last call (elements only ever erode)."""
-        m = self.case.model
-        elements = self.case.projectile_element_ids
-        live = elements[m.alive[elements] > 0]
-        if self._pieces_cache is None or self._pieces_cache[0] != len(live):
-            self._pieces_cache = (len(live), *remnant_and_fragments(m.conn, live, self.element_mass[live]))
-        return self._pieces_cache[1], self._pieces_cache[2]
-
-    def _fragment_mass(self) -> float:
-        """Mass [kg, whole body] of the live pieces that broke away from the remnant."""
-        if self.case.rigid is not None:
-            return 0.0
-        _, fragments = self._pieces()
-        return float(sum(self.element_mass[f].sum() for f in fragments) * self.factor)
+        live = elements if self.case.rigid is not None else elements[m.alive[elements] > 0]
+        if self._pieces_cache is not None and self._pieces_cache["live"] == len(live):
+            return self._pieces_cache
+        if len(live) in (0, len(elements)):      # intact, or nothing left: all nodes
+            remnant, fragments = live, []
+            remnant_nodes = held_nodes = self.p_nodes
+        else:
+            remnant, fragments = remnant_and_fragments(m.conn, live, self.element_mass[live])
+            remnant_nodes, held_nodes = np.unique(m.conn[remnant]), np.unique(m.conn[live])
+        self._pieces_cache = {
+            "live": len(live), "remnant": remnant, "fragments": fragments, "remnant_nodes": remnant_nodes,
+            "held_nodes": held_nodes,
+            "fragment_mass": float(sum(self.element_mass[f].sum() for f in fragments) * self.factor)}
+        return self._pieces_cache
 
     def _projectile_state(self, live=None):
         m = self.case.model
@@ -265,7 +256,7 @@ class CaseRecorder:
                            ("bullet_axis_x", axis[0]), ("bullet_axis_y", axis[1]), ("bullet_axis_z", axis[2]),
                            ("bullet_wx", omega[0]), ("bullet_wy", omega[1]), ("bullet_wz", omega[2]),
                            ("bullet_kinetic_energy", kinetic), ("bullet_eroded_mass", eroded_mass),
-                           ("bullet_fragment_mass", self._fragment_mass()),
+                           ("bullet_fragment_mass", self._pieces()["fragment_mass"]),
                            ("bullet_outside", float(self._outside(live[0]))),
                            ("energy_kinetic", a.kinetic * f), ("energy_internal", a.internal * f),
                            ("energy_hourglass", a.hourglass * f), ("energy_bulk_viscous", a.bulk_viscous * f),
@@ -487,11 +478,10 @@ class CaseRecorder:
         in all, and the heaviest `listed` of them each with its mass, speed, depth reached (its front,
         within the block) and whether it left the block. Counts are of the model's part (a fragment
         off the axis of a quarter model stands for four); masses are of the whole body."""
-        if self.case.rigid is not None:
-            return {"fragment_count": 0, "fragment_mass_fraction": 0.0, "fragments": []}
         m = self.case.model
         L = self.case.block_length
-        _, fragments = self._pieces()
+        pieces = self._pieces()
+        fragments = pieces["fragments"]
         listing = []
         for elements in fragments[:listed]:
             nodes = np.unique(m.conn[elements])
@@ -502,7 +492,7 @@ class CaseRecorder:
                             "speed_m_s": _r(speed, 1), "depth_mm": _r(min(max(float(z.max()), 0.0), L) * 1e3, 1),
                             "exited": bool(z.min() > L)})
         return {"fragment_count": len(fragments),
-                "fragment_mass_fraction": _r(self._fragment_mass() / self.case.projectile.info.mass, 5),
+                "fragment_mass_fraction": _r(pieces["fragment_mass"] / self.case.projectile.info.mass, 5),
                 "fragments": listing}
 
     def _plots(self, traj, zone_t, zone_max, zone_mid, depth_edges, dedx) -> list[dict]:

@@ -106,7 +106,7 @@ def analyse_trajectory(time, front_z, velocity, axis, block_length: float, rear_
     if outside is not None:
         # wholly outside after the first contact (before it, the bullet is in front of the block)
         out = np.flatnonzero((np.asarray(outside, float) > 0.0) & (np.maximum.accumulate(front_z) >= 0.0))
-        if len(out) and not (exit_face == "back" and exit_time <= t[out[0]]) and not rear[out[0]] > block_length:
+        if len(out) and not (exit_face == "back" and exit_time <= t[out[0]]):
             exit_time, exit_face = float(t[out[0]]), "side"
     exited = bool(np.isfinite(exit_time))
     if exited:
