@@ -5,8 +5,8 @@ model forced through `scene.effects`, on the small scenes of tests/physics/test_
 
 Time subcycling is shown on its own scenes (on for quarter and half models, forced on for the
 full-model BB to show why the planner keeps it off there); every other pair runs with it off.
-Every scene runs once with `run_case` (preview preset, 1 numba thread, no result files; about a
-minute on the 2-core project machine). Printed: one row per (reduction, headline) with the
+Every scene runs once with `run_case` (preview preset on the pairs' COMPARISON_MESH, 1 numba thread,
+no result files; about a minute on the 2-core project machine). Printed: one row per (reduction, headline) with the
 reduced and the unreduced value, their difference relative to the unreduced one (the issue asks
 for 3 %), the cost ratio in elements x time steps (deterministic) and in time-loop wall time
 (load-dependent: other jobs on the machine change it), then the effects the planner keeps, each

@@ -31,8 +31,10 @@ class AccuracyPreset:
 
 
 PRESETS: dict[str, AccuracyPreset] = {p.name: p for p in (
-    AccuracyPreset("preview", 3.0, 2.5, 1.25, 8e-3, 1.0, 2, 0.9, 6, 1e-6,
-                   "coarse look within seconds: trends only"),
+    AccuracyPreset("preview", 3.0, 1.0, 1.3, 12e-3, 1.0, 2, 0.9, 6, 1e-6,
+                   "coarse look within seconds, trends only: 3 cells per diameter within one diameter, then "
+                   "cells growing 1.3x up to 12 mm (until 2026-12-24 the fine zone reached 2.5 diameters with "
+                   "1.25x growth up to 8 mm: 2.4x the elements and twice the time)"),
     AccuracyPreset("standard", 8.0, 1.0, 1.3, 8e-3, 1.0, 3, 0.9, 11, 1e-6,
                    "default, minutes on a lab machine: the shot line resolved with 8 cells per diameter within one "
                    "diameter, then cells growing 1.3x; the gel's strength is calibrated on the FBI BB shot at this "
@@ -67,14 +69,15 @@ def accuracy_cautions(preset: str, tumbled: bool, before_the_run: bool = False) 
             f"The gelatin's strength is calibrated on the FBI BB shot at the {CALIBRATED_PRESET} preset. On a "
             + ("finer mesh the same BB goes a little deeper (87.2 mm at fine, 86.2 mm at standard, FBI 85 ± 10 mm): "
                "depths here differ from the validated setting by a few per cent." if deeper else
-               "coarser mesh the same BB goes shorter (52.3 mm at preview, 86.2 mm at standard, FBI 85 ± 10 mm): "
+               "coarser mesh the same BB goes shorter (51.0 mm at preview, 86.2 mm at standard, FBI 85 ± 10 mm): "
                "depths here run well short of the validated setting.")
         )})
     if tumbled and preset == "preview":
         cautions.append({"code": "tumble_chaotic_at_preview", "message": (
             f"{tumble} At preview its exit velocity and neck are chaotic: the 7N6 at 918 m/s exited at "
-            "34.7, 70.1 and 111.2 m/s for impact velocities 1e-4 apart (with the earlier gel fit; 46.0 m/s in one "
-            "run with the calibrated gel). Read trends only, or run an ensemble (woundsim study accuracy --repeats)."
+            "34.8, 41.2 and 40.3 m/s for impact velocities 1e-4 apart (2026-12-24; 34.7, 70.1 and 111.2 m/s on the "
+            "earlier preview mesh with an earlier gel fit), against 208.9 m/s at standard. Read trends only, or run an "
+            "ensemble (woundsim study accuracy --repeats)."
         )})
     elif tumbled:
         cautions.append({"code": "tumble_not_mesh_converged", "message": (

@@ -9,6 +9,7 @@ from solver.contact.grid import cell_range
 from solver.contact.kinematic import predict_node, solve_pairs
 from solver.erosion import ALIVE, FIRST_RAMP, corner_inverted
 from solver.contact.pairs import _face_geometry, collect_pairs, face_is_active, target_face_sign
+from solver.kernels.point_in_hex import depth_in_element
 
 # stats slots
 STAT_MAX_PENETRATION, STAT_PAIRS, STAT_TOO_MANY = 1, 2, 3   # (0: unused)
@@ -31,6 +32,42 @@ def node_is_live(n, node_slot_ptr, node_slots, alive):
         return True
     for k in range(node_slot_ptr[n], node_slot_ptr[n + 1]):
         if alive[node_slots[k] // 8] > 0.0:
+            return True
+    return False
+
+
+# An intact gel cell that holds a live projectile node deeper than this fraction of its smallest
+# extent fails (contact_step). The contact pairs projectile nodes with exposed gel faces only, so a
+# node that got inside a cell whose six faces are all interior is never pushed out: on a
+# narrower preview mesh (session 24) rim nodes of the 7N6's remnant rode inside intact cells of
+# the column along the shot line, 0.29 of an element deep (full hard case 7n6_1500). 0.1 also
+# fails cells that a node merely dents on the small short_block_exit scene (its penetration
+# gate went 0.194 -> 0.296); at 0.15 the small hard cases are unchanged.
+CONTAINED_DEPTH = 0.15
+
+
+@numba.njit(cache=True)
+def holds_projectile_node(x, conn, e, nodes, n_nodes, nodes_lo, nodes_hi):
+    """True when one of nodes[:n_nodes] (the live projectile nodes, whose box is nodes_lo..
+    nodes_hi) lies inside hex e deeper than CONTAINED_DEPTH x the smallest extent of its box."""
+    lo = np.empty(3); hi = np.empty(3)
+    for d in range(3):
+        lo[d] = 1e300; hi[d] = -1e300
+        for a in range(8):
+            lo[d] = min(lo[d], x[conn[e, a], d]); hi[d] = max(hi[d], x[conn[e, a], d])
+        if hi[d] < nodes_lo[d] or lo[d] > nodes_hi[d]:
+            return False
+    size = min(hi[0] - lo[0], min(hi[1] - lo[1], hi[2] - lo[2]))
+    xe = np.empty((8, 3))
+    for a in range(8):
+        for d in range(3):
+            xe[a, d] = x[conn[e, a], d]
+    for i in range(n_nodes):
+        n = nodes[i]
+        if (x[n, 0] <= lo[0] or x[n, 0] >= hi[0] or x[n, 1] <= lo[1] or x[n, 1] >= hi[1]
+                or x[n, 2] <= lo[2] or x[n, 2] >= hi[2]):
+            continue
+        if depth_in_element(x[n], xe) > CONTAINED_DEPTH * size:
             return True
     return False
 
@@ -192,9 +229,11 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
         sign = target_face_sign(f, face_owner, face_other, alive)
         if sign == 0 and face_other[f] >= 0 and _face_near(x, face_nodes, f, near_lo, near_hi):
             # an intact element by the projectile turned inside out at a corner
-            # fails (solver/erosion.py corner_inverted); its faces then switch on
+            # (solver/erosion.py corner_inverted) or holding a projectile node
+            # (holds_projectile_node) fails; its faces then switch on
             for e in (face_owner[f], face_other[f]):
-                if alive[e] >= ALIVE and corner_inverted(x, conn, e):
+                if alive[e] >= ALIVE and (corner_inverted(x, conn, e) or holds_projectile_node(
+                        x, conn, e, slaves, n_live_projectile, lo, hi)):
                     alive[e] = FIRST_RAMP
             sign = target_face_sign(f, face_owner, face_other, alive)
         if sign == 0:

@@ -3,7 +3,7 @@ unreduced model (forced through `scene.effects`) gives the same headline results
 small scene, and the reduced model is cheaper; where an effect matters, the planner keeps it.
 
 tests/unit/test_effects.py tests the decisions themselves; here both models run (`run_case`,
-preview preset, 1 numba thread, no result files) and their headlines are compared:
+preview preset on COMPARISON_MESH, 1 numba thread, no result files) and their headlines are compared:
 
 * quarter vs full model: axisymmetric shots (a BB at the calibration speed and a 7N6 at 918 m/s
   through short blocks, both exit); the quarter model must also cost at most 0.3 of the full
@@ -43,6 +43,8 @@ table.
 """
 from __future__ import annotations
 
+import contextlib
+import dataclasses
 import json
 import tempfile
 from dataclasses import dataclass
@@ -219,8 +221,32 @@ SHOCK_EOS_KEPT_MISS = ("measured means of 3 members: BB 179.8 m/s exit velocity 
 
 
 # ---------------------------------------------------------------------------- running
+# The mesh the pairs run on: `preview` as it was until 2026-12-24 (session 25), its fine zone out to
+# 2.5 diameters and cells growing 1.25x up to 8 mm. The preset's own mesh since then (fine zone 1
+# diameter, 1.3x, 12 mm; 2.4x fewer elements) puts the stressed zone's edge in cells 3-12 mm wide on
+# these small blocks, so the zone diameter moves in steps of two cells and says more about the mesh
+# than about the reduction: measured on it (session 25, 1 thread) quarter-bb zone, linear-eos-bb-20
+# zone and the subcycled 7n6-quarter zone miss 3 % (the last +11.5 %, 56.3 vs 50.5 mm) while every
+# exit velocity and depth still holds. The reductions themselves are mesh-independent; the mesh they
+# are compared on is the one their figures below were measured on.
+COMPARISON_MESH = {"fine_radius_diameters": 2.5, "transverse_growth": 1.25, "max_element_size": 8e-3}
+
+
+@contextlib.contextmanager
+def comparison_mesh():
+    """`preview` with COMPARISON_MESH, in this process and for the duration of the block only."""
+    from solver import presets
+    landed = presets.PRESETS["preview"]
+    presets.PRESETS["preview"] = dataclasses.replace(landed, **COMPARISON_MESH)
+    try:
+        yield
+    finally:
+        presets.PRESETS["preview"] = landed
+
+
 class Runner:
-    """Runs scenes with run_case (1 thread) once each; results cached by scene."""
+    """Runs scenes with run_case (1 thread) once each; results cached by scene. A `preview` scene
+    runs on COMPARISON_MESH."""
 
     def __init__(self, root: Path | None = None):
         self.root = Path(root) if root else Path(tempfile.mkdtemp(prefix="effect_reductions_"))
@@ -232,7 +258,8 @@ class Runner:
             from solver.run import run_case
             from solver.scene import parse_scene
             out = self.root / f"case{len(self.cache)}"
-            self.cache[key] = run_case(parse_scene(scene), out, threads=1)
+            with comparison_mesh():
+                self.cache[key] = run_case(parse_scene(scene), out, threads=1)
         return self.cache[key]
 
     def pair(self, pair: Pair) -> tuple[dict, dict]:

@@ -11,29 +11,31 @@ from solver.scene import parse_scene
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
-# (scene file, preset, model extent, end time [s], steps of the recorded run): re-recorded in session 21
-# (2026-12-24) after a failing cell's step was scaled by 1/sqrt(its stress factor) (solver/erosion.py), with
-# the contact's cap on held projectile pairs (session 20), the calibrated gel of session 16 and the presets of
-# session 17 (`woundsim run`, 1 thread; README "What accuracy costs"). The 7N6 rows are its nose-first phase
-# (a run cut at 0.86 ms) and the whole preview run, tumble included, to its exit. The deforming V-MAX is
-# under-predicted (see the README), not asserted here. The model thins the shot line's cells (the preset's
-# fine size; until session 20 it thinned the mesh's smallest cell, a leftover at the back of the block:
-# +27 % on the BB standard, +19.5 % on the 7N6 preview to its exit) by exp(-eps_f) whatever the mesh; the
-# BB's d/3 cells at preview thin less than that before they erode, which no term of the model follows: that
-# row misses 10 % and is a strict xfail with what was measured. Session 20 (before the scaled step): BB
-# preview 2 896 steps to 1.128 ms, BB standard 12 332 (verify), 7N6 preview 3 024 to 0.861 ms and 5 612 to
-# its exit at 1.941 ms.
+# (scene file, preset, model extent, end time [s], steps of the recorded run): the preview rows re-recorded in
+# session 25 (2026-12-24) on the narrower preview mesh (fine zone 1 diameter, cells growing 1.3x up to 12 mm),
+# with the contact failing an intact gel cell that holds a projectile node (solver/contact/step.py); the
+# standard row in session 21 after a failing cell's step was scaled by 1/sqrt(its stress factor)
+# (solver/erosion.py), with the contact's cap on held projectile pairs (session 20), the calibrated gel of
+# session 16 and the presets of session 17 (`woundsim run`, 1 thread; README "What accuracy costs"). The 7N6
+# rows are a run cut at 0.86 ms and the whole preview run, tumble included, to its exit (on the narrower mesh
+# the bullet has turned by 0.86 ms: yaw 136.7 deg). The deforming V-MAX is under-predicted (see the README),
+# not asserted here. The model thins the shot line's cells (the preset's fine size; until session 20 it
+# thinned the mesh's smallest cell, a leftover at the back of the block: +27 % on the BB standard, +19.5 % on
+# the 7N6 preview to its exit) by exp(-eps_f) whatever the mesh; the BB's d/3 cells at preview thin less than
+# that before they erode, which no term of the model follows: that row misses 10 % and is a strict xfail with
+# what was measured. On the wider preview mesh (session 21): BB 2 732 steps to 1.105 ms (3 213 predicted,
+# +17.6 %), 7N6 2 608 to 0.861 ms (2 365, -9.3 %) and 4 216 to its exit at 1.577 ms (3 979, -5.6 %).
 def _miss(text):
     return pytest.mark.xfail(strict=True, reason=text)
 
 
 RECORDED = [
-    pytest.param("bb_calibration.yaml", "preview", "quarter", 1.1048e-3, 2732,
-                 marks=_miss("BB preview: 2 732 steps to rest at 1.105 ms, 3 213 predicted (+17.6 %): the d/3 cells "
+    pytest.param("bb_calibration.yaml", "preview", "quarter", 1.1155e-3, 2867,
+                 marks=_miss("BB preview: 2 867 steps to rest at 1.115 ms, 3 243 predicted (+13.1 %): the d/3 cells "
                              "lining the channel thin less than exp(-0.9) before they erode")),
     ("bb_calibration.yaml", "standard", "quarter", 1.4521e-3, 12288),       # 11 136 predicted, -9.4 %
-    ("7n6_918.yaml", "preview", "half", 0.8609e-3, 2608),                   # 2 365, -9.3 %
-    ("7n6_918.yaml", "preview", "half", 1.5769e-3, 4216),                   # 3 979, -5.6 %
+    ("7n6_918.yaml", "preview", "half", 0.8610e-3, 2544),                   # 2 365, -7.0 %
+    ("7n6_918.yaml", "preview", "half", 1.6410e-3, 4324),                   # 4 121, -4.7 %
 ]
 
 
@@ -76,14 +78,16 @@ def test_the_subcycling_share_uses_the_solver_level_rule():
 
 
 # (scene, effects, share of the element updates recorded by the subcycled run, timings.element_update_ratio):
-# the 7N6 preview to its exit, both half models, so the planner subcycles them. Session 21 (the runs of
-# RECORDED above, a failing cell's step over sqrt(its stress factor)): 0.653 (tensor mesh, to 1.577 ms) and
-# 0.603 (far field coarsened, to 1.565 ms) against 0.675 and 0.637 predicted (+3.4 %, +5.6 %). Sessions
-# 17-20: 0.607 and 0.617 recorded against 0.496 and 0.475 (-18 %, -23 %, strict xfails then): the model's
-# step history, from the smallest leftover cell, was too short, which put too many cells on the coarse levels.
+# the 7N6 preview to its exit, both half models, so the planner subcycles them. Session 25 (the runs of
+# RECORDED above, the narrower preview mesh): 0.634 (tensor mesh, the planner's choice for a tumbling bullet,
+# to 1.641 ms) and 0.659 (far field coarsened, 27 170 elements against 39 570, to 1.745 ms) against 0.679 and
+# 0.644 predicted (+7.1 %, -2.2 %). Session 21 on the wider mesh: 0.653 and 0.603 against 0.675 and 0.637.
+# Sessions 17-20: 0.607 and 0.617 recorded against 0.496 and 0.475 (-18 %, -23 %, strict xfails then): the
+# model's step history, from the smallest leftover cell, was too short, which put too many cells on the
+# coarse levels.
 SUBCYCLED = [
-    ("7n6_918.yaml", {"far_field_coarsening": False}, 0.653),
-    ("7n6_918.yaml", {"far_field_coarsening": True}, 0.603),
+    ("7n6_918.yaml", {"far_field_coarsening": False}, 0.634),
+    ("7n6_918.yaml", {"far_field_coarsening": True}, 0.659),
 ]
 
 
