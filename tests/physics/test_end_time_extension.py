@@ -93,10 +93,11 @@ def test_a_slow_exit_ends_its_flight_time_after_the_rear_left(tmp_path):
 
 
 def test_a_projectile_that_leaves_through_a_side_exits_there_and_its_run_ends(tmp_path):
-    # a BB at 45 deg obliquity into a block 20 mm wide leaves through its side at 231.6 m/s, 0.066 ms after
-    # contact, 19.0 mm deep; its run ends at 0.116 ms after 394 steps (session 24). Before, only the rear's
-    # crossing of the plane z = L was an exit: this ball was taken to exit at 0.283 ms, 40.0 mm deep (in the
-    # air), after 950 steps; the 45 deg hard case's 7N6 (full, on a narrower preview mesh tried in session
+    # a BB at 45 deg obliquity into a block 20 mm wide leaves through its side at 219.7 m/s, 0.067 ms after
+    # contact, 18.4 mm deep; its run ends at 0.118 ms after 401 steps (session 25; 231.6 m/s, 0.066 ms,
+    # 19.0 mm, 394 steps on the earlier preview mesh, session 24). Before, only the rear's crossing of the
+    # plane z = L was an exit: this ball was taken to exit at 0.283 ms, 40.0 mm deep (in the air), after 950
+    # steps (earlier mesh); the 45 deg hard case's 7N6 (full, on the narrower preview mesh tried in session
     # 24) left the 150 mm block's side at 0.18 ms and 306 m/s and was taken to exit at 3.01 ms, at the cap
     scene = parse_scene({"title": "side exit", "projectile": "bb-4.5", "impact_velocity_m_s": 300.0,
                          "obliquity_deg": 45.0, "block": {"length_mm": 40, "width_mm": 20, "height_mm": 20},
