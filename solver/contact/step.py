@@ -47,26 +47,46 @@ CONTAINED_DEPTH = 0.15
 
 
 @numba.njit(cache=True)
-def holds_projectile_node(x, conn, e, nodes, n_nodes, nodes_lo, nodes_hi):
-    """True when one of nodes[:n_nodes] (the live projectile nodes, whose box is nodes_lo..
-    nodes_hi) lies inside hex e deeper than CONTAINED_DEPTH x the smallest extent of its box."""
-    lo = np.empty(3); hi = np.empty(3)
-    for d in range(3):
-        lo[d] = 1e300; hi[d] = -1e300
-        for a in range(8):
-            lo[d] = min(lo[d], x[conn[e, a], d]); hi[d] = max(hi[d], x[conn[e, a], d])
-        if hi[d] < nodes_lo[d] or lo[d] > nodes_hi[d]:
-            return False
-    size = min(hi[0] - lo[0], min(hi[1] - lo[1], hi[2] - lo[2]))
-    xe = np.empty((8, 3))
-    for a in range(8):
-        for d in range(3):
-            xe[a, d] = x[conn[e, a], d]
+def nodes_by_z(x, nodes, n_nodes):
+    """nodes[:n_nodes] sorted by their current z, and those z values (holds_projectile_node)."""
+    z = np.empty(n_nodes)
     for i in range(n_nodes):
-        n = nodes[i]
-        if (x[n, 0] <= lo[0] or x[n, 0] >= hi[0] or x[n, 1] <= lo[1] or x[n, 1] >= hi[1]
-                or x[n, 2] <= lo[2] or x[n, 2] >= hi[2]):
+        z[i] = x[nodes[i], 2]
+    order = np.argsort(z, kind="mergesort")
+    return nodes[:n_nodes][order], z[order]
+
+
+@numba.njit(cache=True)
+def holds_projectile_node(x, conn, e, sorted_nodes, sorted_z, nodes_lo, nodes_hi):
+    """True when one of sorted_nodes (the live projectile nodes sorted by z, nodes_by_z; their box
+    nodes_lo..nodes_hi) lies inside hex e deeper than CONTAINED_DEPTH x the smallest extent of its
+    box. Only the nodes within the cell's z span are tested (binary search): a cell spans a few
+    per cent of the bullet's length, and testing every node of the 7N6 against every cell beside it
+    doubled the contact pass (7N6 preview at 0.3 ms, 1 thread: 1.9-2.1 against 1.0-1.1 ms)."""
+    # (scalars, not arrays: this runs for every intact cell beside the projectile each step, and
+    # numba allocates every np.empty on the heap)
+    lo0 = lo1 = lo2 = 1e300
+    hi0 = hi1 = hi2 = -1e300
+    for a in range(8):
+        n = conn[e, a]
+        lo0 = min(lo0, x[n, 0]); lo1 = min(lo1, x[n, 1]); lo2 = min(lo2, x[n, 2])
+        hi0 = max(hi0, x[n, 0]); hi1 = max(hi1, x[n, 1]); hi2 = max(hi2, x[n, 2])
+    if (hi0 < nodes_lo[0] or lo0 > nodes_hi[0] or hi1 < nodes_lo[1] or lo1 > nodes_hi[1]
+            or hi2 < nodes_lo[2] or lo2 > nodes_hi[2]):
+        return False
+    first = np.searchsorted(sorted_z, lo2, side="right")     # z > lo
+    last = np.searchsorted(sorted_z, hi2, side="left")       # z < hi
+    size = min(hi0 - lo0, min(hi1 - lo1, hi2 - lo2))
+    xe = np.empty((0, 3))
+    for i in range(first, last):
+        n = sorted_nodes[i]
+        if x[n, 0] <= lo0 or x[n, 0] >= hi0 or x[n, 1] <= lo1 or x[n, 1] >= hi1:
             continue
+        if xe.shape[0] == 0:
+            xe = np.empty((8, 3))
+            for a in range(8):
+                for d in range(3):
+                    xe[a, d] = x[conn[e, a], d]
         if depth_in_element(x[n], xe) > CONTAINED_DEPTH * size:
             return True
     return False
@@ -224,6 +244,10 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
                           search_slack, candidates, search)
     n_target = 0
     min_size = 1e300
+    # the live projectile nodes sorted by z, made when the first intact cell is checked
+    sorted_made = False
+    sorted_nodes = slaves[:0].copy()
+    sorted_z = np.empty(0)
     for q in range(int(search[SEARCH_COUNT])):
         f = candidates[q]
         sign = target_face_sign(f, face_owner, face_other, alive)
@@ -231,9 +255,12 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
             # an intact element by the projectile turned inside out at a corner
             # (solver/erosion.py corner_inverted) or holding a projectile node
             # (holds_projectile_node) fails; its faces then switch on
+            if not sorted_made:
+                sorted_nodes, sorted_z = nodes_by_z(x, slaves, n_live_projectile)
+                sorted_made = True
             for e in (face_owner[f], face_other[f]):
                 if alive[e] >= ALIVE and (corner_inverted(x, conn, e) or holds_projectile_node(
-                        x, conn, e, slaves, n_live_projectile, lo, hi)):
+                        x, conn, e, sorted_nodes, sorted_z, lo, hi)):
                     alive[e] = FIRST_RAMP
             sign = target_face_sign(f, face_owner, face_other, alive)
         if sign == 0:

@@ -29,13 +29,19 @@ def test_corner_inversion_is_seen_where_the_centroid_volume_is_not():
     assert corner_inverted(x, conn, 0)
 
 
-@pytest.fixture(scope="module")
-def bb_run():
+def small_bb_case():
+    """The rigid steel BB at the calibration speed before a 20 mm gel cube (preview, quarter model)."""
     scene = parse_scene({"projectile": "bb-4.5", "impact_velocity_m_s": 179.8, "preset": "preview",
                          "block": {"length_mm": 20, "width_mm": 20, "height_mm": 20}, "end_time_ms": 0.015,
                          "outputs": {"vtkhdf": False, "vtp": False, "plots": False}})
     case = build_case(scene)
     assert case.rigid is not None, "the BB at 179.8 m/s is planned rigid"
+    return case
+
+
+@pytest.fixture(scope="module")
+def bb_run():
+    case = small_bb_case()
     m = case.model
     sim = Simulation(m, contact=case.contact, rigid=case.rigid)
     sim.start()

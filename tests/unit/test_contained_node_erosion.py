@@ -10,13 +10,12 @@ every cell holding a ball node deeper than 0.2 of its smallest extent must have 
 that holds none."""
 import numpy as np
 
-from solver.builder import build_case
-from solver.contact.step import CONTAINED_DEPTH, holds_projectile_node
+from solver.contact.step import CONTAINED_DEPTH, holds_projectile_node, nodes_by_z
 from solver.kernels.point_in_hex import depth_in_element
 from solver.mesh.block import box
 from solver.rigid.body import POS
-from solver.scene import parse_scene
 from solver.simulation import Simulation
+from test_contact_kinematic import small_bb_case
 
 
 def _deepest_relative_depth(x, conn, e, nodes):
@@ -34,19 +33,19 @@ def test_a_node_counts_as_held_only_beyond_the_depth_fraction():
     conn = mesh.elements
     lo, hi = x[-3:].min(axis=0), x[-3:].max(axis=0)
     for node, held in ((8, True), (9, False), (10, False)):
-        nodes = np.array([node])
-        assert holds_projectile_node(x, conn, 0, nodes, 1, x[node], x[node]) == held
-    assert holds_projectile_node(x, conn, 0, np.arange(8, 11), 3, lo, hi)
+        assert holds_projectile_node(x, conn, 0, *nodes_by_z(x, np.array([node]), 1), x[node], x[node]) == held
+    # three nodes, listed out of z order: sorted, the one inside is found by the cell's z span
+    nodes = np.array([10, 8, 9])
+    by_z = nodes_by_z(x, nodes, 3)
+    assert list(by_z[0]) == [9, 8, 10]
+    assert holds_projectile_node(x, conn, 0, *by_z, lo, hi)
+    assert not holds_projectile_node(x, conn, 0, *nodes_by_z(x, nodes[[0, 2]], 2), lo, hi)
     # the nodes' box is the prefilter: a box that misses the element holds nothing
-    assert not holds_projectile_node(x, conn, 0, np.arange(8, 11), 3, lo + 2e-3, hi + 2e-3)
+    assert not holds_projectile_node(x, conn, 0, *by_z, lo + 2e-3, hi + 2e-3)
 
 
 def test_intact_cells_that_hold_a_ball_node_fail_in_one_cycle():
-    scene = parse_scene({"projectile": "bb-4.5", "impact_velocity_m_s": 179.8, "preset": "preview",
-                         "block": {"length_mm": 20, "width_mm": 20, "height_mm": 20}, "end_time_ms": 0.015,
-                         "outputs": {"vtkhdf": False, "vtp": False, "plots": False}})
-    case = build_case(scene)
-    assert case.rigid is not None, "the BB at 179.8 m/s is planned rigid"
+    case = small_bb_case()
     m = case.model
     nodes = case.contact.projectile_nodes
     shift = 3e-3 - m.x[case.projectile_node_ids, 2].max()     # nose 3 mm behind the front face
