@@ -40,9 +40,11 @@ def node_is_live(n, node_slot_ptr, node_slots, alive):
 # extent fails (contact_step). The contact pairs projectile nodes with exposed gel faces only, so a
 # node that got inside a cell whose six faces are all interior is never pushed out: on a
 # narrower preview mesh (session 24) rim nodes of the 7N6's remnant rode inside intact cells of
-# the column along the shot line, 0.29 of an element deep (full hard case 7n6_1500). 0.1 also
-# fails cells that a node merely dents on the small short_block_exit scene (its penetration
-# gate went 0.194 -> 0.296); at 0.15 the small hard cases are unchanged.
+# the column along the shot line, 0.29 of an element deep (full hard case 7n6_1500; 0.126 with
+# the rule). At 0.1 the small short_block_exit's tip went 0.296 of a cell into live gel (0.194
+# without the rule, on the earlier preview mesh): failing the cell the tip is in exposes its
+# neighbours' faces with the tip already behind them, which the contact keeps as an old
+# penetration and lets go slowly; at 0.15 the small hard cases came out as without the rule.
 CONTAINED_DEPTH = 0.15
 
 
@@ -62,7 +64,8 @@ def holds_projectile_node(x, conn, e, sorted_nodes, sorted_z, nodes_lo, nodes_hi
     nodes_lo..nodes_hi) lies inside hex e deeper than CONTAINED_DEPTH x the smallest extent of its
     box. Only the nodes within the cell's z span are tested (binary search): a cell spans a few
     per cent of the bullet's length, and testing every node of the 7N6 against every cell beside it
-    doubled the contact pass (7N6 preview at 0.3 ms, 1 thread: 1.9-2.1 against 1.0-1.1 ms)."""
+    doubled the contact pass (7N6 preview at 0.3 ms, 1 thread: 1.25-2.05 against 0.88-1.10 ms
+    without the rule; 1.00-1.08 against 0.78-0.98 ms with the z span and no per-cell arrays)."""
     # (scalars, not arrays: this runs for every intact cell beside the projectile each step, and
     # numba allocates every np.empty on the heap)
     lo0 = lo1 = lo2 = 1e300
