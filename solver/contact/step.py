@@ -59,15 +59,15 @@ def nodes_by_z(x, nodes, n_nodes):
 
 
 @numba.njit(cache=True)
-def holds_projectile_node(x, conn, e, sorted_nodes, sorted_z, nodes_lo, nodes_hi):
+def holds_projectile_node(x, conn, e, sorted_nodes, sorted_z, nodes_lo, nodes_hi, xe):
     """True when one of sorted_nodes (the live projectile nodes sorted by z, nodes_by_z; their box
     nodes_lo..nodes_hi) lies inside hex e deeper than CONTAINED_DEPTH x the smallest extent of its
-    box. Only the nodes within the cell's z span are tested (binary search): a cell spans a few
+    box; xe (8, 3) is scratch for the cell's corners. Only the nodes within the cell's z span are tested (binary search): a cell spans a few
     per cent of the bullet's length, and testing every node of the 7N6 against every cell beside it
     doubled the contact pass (7N6 preview at 0.3 ms, 1 thread: 1.25-2.05 against 0.88-1.10 ms
     without the rule; 1.00-1.08 against 0.78-0.98 ms with the z span and no per-cell arrays)."""
-    # (scalars, not arrays: this runs for every intact cell beside the projectile each step, and
-    # numba allocates every np.empty on the heap)
+    # (scalars and the caller's scratch, not new arrays: this runs for every intact cell beside the
+    # projectile each step, and numba allocates every np.empty on the heap)
     lo0 = lo1 = lo2 = 1e300
     hi0 = hi1 = hi2 = -1e300
     for a in range(8):
@@ -80,16 +80,16 @@ def holds_projectile_node(x, conn, e, sorted_nodes, sorted_z, nodes_lo, nodes_hi
     first = np.searchsorted(sorted_z, lo2, side="right")     # z > lo
     last = np.searchsorted(sorted_z, hi2, side="left")       # z < hi
     size = min(hi0 - lo0, min(hi1 - lo1, hi2 - lo2))
-    xe = np.empty((0, 3))
+    gathered = False
     for i in range(first, last):
         n = sorted_nodes[i]
         if x[n, 0] <= lo0 or x[n, 0] >= hi0 or x[n, 1] <= lo1 or x[n, 1] >= hi1:
             continue
-        if xe.shape[0] == 0:
-            xe = np.empty((8, 3))
+        if not gathered:
             for a in range(8):
                 for d in range(3):
                     xe[a, d] = x[conn[e, a], d]
+            gathered = True
         if depth_in_element(x[n], xe) > CONTAINED_DEPTH * size:
             return True
     return False
@@ -251,6 +251,7 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
     sorted_made = False
     sorted_nodes = slaves[:0].copy()
     sorted_z = np.empty(0)
+    cell_corners = np.empty((8, 3))
     for q in range(int(search[SEARCH_COUNT])):
         f = candidates[q]
         sign = target_face_sign(f, face_owner, face_other, alive)
@@ -263,7 +264,7 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
                 sorted_made = True
             for e in (face_owner[f], face_other[f]):
                 if alive[e] >= ALIVE and (corner_inverted(x, conn, e) or holds_projectile_node(
-                        x, conn, e, sorted_nodes, sorted_z, lo, hi)):
+                        x, conn, e, sorted_nodes, sorted_z, lo, hi, cell_corners)):
                     alive[e] = FIRST_RAMP
             sign = target_face_sign(f, face_owner, face_other, alive)
         if sign == 0:

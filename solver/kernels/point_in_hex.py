@@ -1,4 +1,4 @@
-"""How deep a point lies inside a hexahedron, over the element's size (serial numba).
+"""How deep a point lies inside a hexahedron [m] (serial numba).
 
 Shared by the analysis (solver/analysis/penetration.py: the issue #3/#8 check that no projectile
 node is left deep inside live gelatin) and the contact (solver/contact/step.py: an intact gel cell

@@ -17,6 +17,8 @@ from solver.rigid.body import POS
 from solver.simulation import Simulation
 from test_contact_kinematic import small_bb_case
 
+XE = np.empty((8, 3))      # scratch for a cell's corners (holds_projectile_node)
+
 
 def _deepest_relative_depth(x, conn, e, nodes):
     """Largest depth of nodes inside hex e over the smallest extent of its box."""
@@ -33,15 +35,15 @@ def test_a_node_counts_as_held_only_beyond_the_depth_fraction():
     conn = mesh.elements
     lo, hi = x[-3:].min(axis=0), x[-3:].max(axis=0)
     for node, held in ((8, True), (9, False), (10, False)):
-        assert holds_projectile_node(x, conn, 0, *nodes_by_z(x, np.array([node]), 1), x[node], x[node]) == held
+        assert holds_projectile_node(x, conn, 0, *nodes_by_z(x, np.array([node]), 1), x[node], x[node], XE) == held
     # three nodes, listed out of z order: sorted, the one inside is found by the cell's z span
     nodes = np.array([10, 8, 9])
     by_z = nodes_by_z(x, nodes, 3)
     assert list(by_z[0]) == [9, 8, 10]
-    assert holds_projectile_node(x, conn, 0, *by_z, lo, hi)
-    assert not holds_projectile_node(x, conn, 0, *nodes_by_z(x, nodes[[0, 2]], 2), lo, hi)
+    assert holds_projectile_node(x, conn, 0, *by_z, lo, hi, XE)
+    assert not holds_projectile_node(x, conn, 0, *nodes_by_z(x, nodes[[0, 2]], 2), lo, hi, XE)
     # the nodes' box is the prefilter: a box that misses the element holds nothing
-    assert not holds_projectile_node(x, conn, 0, *by_z, lo + 2e-3, hi + 2e-3)
+    assert not holds_projectile_node(x, conn, 0, *by_z, lo + 2e-3, hi + 2e-3, XE)
 
 
 def test_intact_cells_that_hold_a_ball_node_fail_in_one_cycle():
