@@ -476,7 +476,8 @@ class CaseRecorder:
     def _fragments_headline(self, listed: int = 5) -> dict:
         """The pieces that broke away from the remnant at the end of the run: how many and how heavy
         in all, and the heaviest `listed` of them each with its mass, speed, depth reached (its front,
-        within the block) and whether it left the block. Counts are of the model's part (a fragment
+        within the block), whether it left the block (every node past the back face or outside a side
+        face, as for the remnant: `_outside`) and through which face. Counts are of the model's part (a fragment
         off the axis of a quarter model stands for four); masses are of the whole body."""
         m = self.case.model
         L = self.case.block_length
@@ -488,9 +489,13 @@ class CaseRecorder:
             w = m.mass[nodes]
             z = m.x[nodes, 2]
             speed = float(np.linalg.norm((w[:, None] * m.v[nodes]).sum(axis=0) / w.sum()))
+            exited = self._outside(nodes)
             listing.append({"mass_g": _r(float(self.element_mass[elements].sum()) * self.factor * 1e3, 4),
                             "speed_m_s": _r(speed, 1), "depth_mm": _r(min(max(float(z.max()), 0.0), L) * 1e3, 1),
-                            "exited": bool(z.min() > L)})
+                            # the remnant's test (through the back or a side face): until session 26 a
+                            # fragment counted as out only past the back face
+                            "exited": exited, "exit_face": (None if not exited else
+                                                            "back" if float(z.min()) > self.block_hi[2] else "side")})
         return {"fragment_count": len(fragments),
                 "fragment_mass_fraction": _r(pieces["fragment_mass"] / self.case.projectile.info.mass, 5),
                 "fragments": listing}

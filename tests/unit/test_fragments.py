@@ -73,6 +73,35 @@ def test_a_fragment_past_the_back_face_is_neither_the_bullets_depth_nor_its_exit
     mass_g = float((m.vol0[nose] * m.mat_params[m.material[nose], 0]).sum()) * 1e3
     assert listing["fragments"][0]["mass_g"] == pytest.approx(mass_g, rel=1e-3)
     assert listing["fragments"][0]["exited"] is True
+    assert listing["fragments"][0]["exit_face"] == "back"
     assert listing["fragments"][0]["speed_m_s"] == pytest.approx(150.0)
     assert listing["fragments"][0]["depth_mm"] == pytest.approx(case.block_length * 1e3)
     assert listing["fragment_mass_fraction"] == pytest.approx(mass_g * 1e-3 / case.projectile.info.mass, rel=1e-3)
+
+
+@pytest.mark.parametrize("where, exited, face", [("side", True, "side"), ("inside", False, None)])
+def test_a_fragment_that_leaves_through_a_side_face_has_exited_like_the_remnant(tmp_path, where, exited, face):
+    """The fragment's exit is the remnant's test (CaseRecorder._outside): past the back face or outside a
+    side face. Until session 26 only the back face counted, so a piece thrown out of a side face was listed
+    as still in the block while a remnant leaving the same way had exited."""
+    scene = parse_scene({"projectile": "bb-4.5", "impact_velocity_m_s": 180.0, "preset": "preview",
+                         "block": {"length_mm": 20, "width_mm": 30, "height_mm": 30},
+                         "effects": {"rigid_projectile": False, "model_extent": "full"},
+                         "outputs": {"vtkhdf": False, "vtp": False, "plots": False}})
+    case = build_case(scene)
+    recorder = CaseRecorder(case, tmp_path, 1e-5)
+    m = case.model
+    elements = case.projectile_element_ids
+    z = m.x0[m.conn[elements], 2].mean(axis=1)
+    cut = z.max() - 0.33 * (z.max() - z.min())
+    slab = np.abs(z - cut) < 0.12 * (z.max() - z.min())
+    m.alive[elements[slab]] = 0.0
+    nose_nodes = np.unique(m.conn[elements[~slab & (z > cut)]])
+    # the nose cap half way down the block, either 10 mm beyond the +x side face or 5 mm inside it
+    m.x[nose_nodes, 2] += 0.5 * case.block_length
+    beyond = recorder.block_hi[0] + (0.010 if where == "side" else -0.005)
+    m.x[nose_nodes, 0] += beyond - m.x[nose_nodes, 0].min() if where == "side" else beyond - m.x[nose_nodes, 0].max()
+    assert m.x[nose_nodes, 2].max() < case.block_length         # never past the back face
+    fragment = recorder._fragments_headline()["fragments"][0]
+    assert fragment["exited"] is exited
+    assert fragment["exit_face"] == face

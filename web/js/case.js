@@ -195,7 +195,8 @@ function fragmentsNotice(headline) {
       + "The depth, speed, yaw and exit above are those of its heaviest piece. "
       + (n > frags.length ? `The ${frags.length} heaviest:` : "")),
     h("ul", {}, ...frags.map((f) => h("li", {}, `${fmt(f.mass_g, 3)} g at ${fmt(f.speed_m_s, 3)} m/s, `
-      + (f.exited ? "left the block" : `reached ${fmt(f.depth_mm, 3)} mm`)))));
+      + (!f.exited ? `reached ${fmt(f.depth_mm, 3)} mm`
+        : f.exit_face === "side" ? "left the block through a side face" : "left the block")))));
 }
 
 function accuracyNotice(cautions) {
