@@ -50,6 +50,7 @@ services:
       <<: *db
       WOUNDSIM_THREADS: ${WOUNDSIM_THREADS:-}
       WOUNDSIM_SOLVER_NICE: ${WOUNDSIM_SOLVER_NICE:-10}
+      WOUNDSIM_WARM_SOLVER: ${WOUNDSIM_WARM_SOLVER:-1}
     volumes:
       - results:/data
     depends_on:

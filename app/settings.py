@@ -11,6 +11,7 @@
 | `WOUNDSIM_EXECUTOR` | `solver.run:run_case` | `module:function` the worker's solver process runs (signature of `solver.run.run_case`). |
 | `WOUNDSIM_THREADS` | CPU count ÷ solver processes | numba threads per solver process. |
 | `WOUNDSIM_SOLVER_NICE` | `10` | how far each solver process lowers its own CPU priority (`nice`, 0–19): with solvers on every core the API and the workers' lease renewals still get the CPU at once. Each solver process also starts a scheduler session of its own and sets that session's autogroup to the same nice, since on Linux with autogroups a nice counts only within its session (`worker.runner.lower_priority`). Figures in `app/README.md` (load). |
+| `WOUNDSIM_WARM_SOLVER` | `1` | `1`: while a worker's slot waits for work it keeps its next solver process started, with the solver's libraries loaded (numba, the kernels' cache, VTK, h5py, matplotlib: 2.5 s of a fresh process, `worker.runner`), so a case claimed then starts at once; the process holds ~0.3 GB while it waits. `0`: each case's process is started when the case is claimed. |
 | `WOUNDSIM_POLL_S` | `1.0` | how often an idle worker looks for work. |
 | `WOUNDSIM_LOG_LEVEL` | `INFO` | log level of `woundsim serve` and the workers. |
 | `WOUNDSIM_NUMBA_CACHE` | `~/.cache/woundsim-numba` | where the solver processes keep numba's compiled kernels (a folder per hash of the kernel sources, their folder and their files' times and sizes); read by `solver/kernels/__init__.py`, which the solver, a pure library, reads itself. Must be writable: a process that compiles the kernels itself gives round-off-different results (`solver/kernels/warmup.py`). |
@@ -28,7 +29,7 @@ from typing import Mapping
 # every environment variable the service reads (the deployment test holds docker-compose.yml to this list)
 ENVIRONMENT = ("DATABASE_URL", "WOUNDSIM_DATA_DIR", "WOUNDSIM_TOKENS", "WOUNDSIM_MAX_ELEMENTS", "WOUNDSIM_LEASE_S",
                "WOUNDSIM_MAX_ATTEMPTS", "WOUNDSIM_EXECUTOR", "WOUNDSIM_THREADS", "WOUNDSIM_SOLVER_NICE",
-               "WOUNDSIM_POLL_S", "WOUNDSIM_LOG_LEVEL",
+               "WOUNDSIM_WARM_SOLVER", "WOUNDSIM_POLL_S", "WOUNDSIM_LOG_LEVEL",
                # read by the solver (a pure library, no app imports), listed so deployments may set them
                "WOUNDSIM_NUMBA_CACHE", "WOUNDSIM_KERNEL_WARMUP")
 
@@ -84,6 +85,15 @@ def _number(env: Mapping[str, str], name: str, default, kind, minimum):
     return value
 
 
+def _switch(env: Mapping[str, str], name: str, default: bool) -> bool:
+    raw = _get(env, name)
+    if raw is None:
+        return default
+    if raw not in ("0", "1"):
+        raise SettingsError(f"{name}={raw!r} must be 0 or 1")
+    return raw == "1"
+
+
 @dataclass(frozen=True)
 class Settings:
     data_dir: Path
@@ -95,6 +105,7 @@ class Settings:
     executor: str = "solver.run:run_case"
     threads: int | None = None
     solver_nice: int = 10
+    warm_solver: bool = True
     poll_s: float = 1.0
 
     @property
@@ -127,5 +138,6 @@ class Settings:
             executor=executor,
             threads=_number(env, "WOUNDSIM_THREADS", None, int, 1),
             solver_nice=_number(env, "WOUNDSIM_SOLVER_NICE", 10, int, 0),
+            warm_solver=_switch(env, "WOUNDSIM_WARM_SOLVER", True),
             poll_s=_number(env, "WOUNDSIM_POLL_S", 1.0, float, 0.01),
         )

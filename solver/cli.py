@@ -295,7 +295,7 @@ def _study_accuracy(args) -> int:
         print(f"a nudged impact velocity is not a valid scene: {exc}", file=sys.stderr)
         return 2
     if args.json:
-        print(json.dumps({"rows": result["rows"]}, indent=2))
+        print(json.dumps({"rows": result["rows"], "library_load_s": result["library_load_s"]}, indent=2))
     else:
         print(format_rows(result))
         print(f"written: {args.out}/accuracy_study.csv, .md, .json, .png, .svg")

@@ -34,6 +34,22 @@ def _git_commit() -> str:
         return "unknown"
 
 
+def preload() -> float:
+    """Import what a run imports on its way (the mesh builder, the kernels, the output writers with VTK and
+    h5py, matplotlib for the figures): 2.5 s in a fresh process on a 2-core VM (session 26), the same for a
+    preview or a fine run. A worker's solver process calls it while it waits for its case (worker.runner),
+    and `woundsim study accuracy` before its first timed run, so that a preset's time is its own and the
+    first preset does not carry the load. Returns the seconds it took (0 once loaded)."""
+    started = wallclock.perf_counter()
+    import solver.builder  # noqa: F401
+    import solver.case_recorder  # noqa: F401
+    import solver.kernels  # noqa: F401  (a cold kernel cache is compiled here, solver/kernels/warmup.py)
+    import solver.output.vtp  # noqa: F401
+    import solver.plots  # noqa: F401
+    import solver.simulation  # noqa: F401
+    return wallclock.perf_counter() - started
+
+
 def run_case(scene: Scene, out_dir: Path | str, progress: Callable[[dict], None] | None = None,
              should_cancel: Callable[[], bool] | None = None, threads: int | None = None) -> dict:
     started = wallclock.perf_counter()

@@ -92,13 +92,16 @@ def accuracy_study(scene: Scene, presets: list[str], out: Path, threads: int | N
                    progress=None, repeats: int = 1, perturbation: float = DEFAULT_PERTURBATION) -> dict:
     """Run `scene` at each preset (`repeats` times, see the module text) into out/PRESET (the
     repeats into out/PRESET.K) and write the tables and the plot; returns the rows."""
-    from solver.run import run_case
+    from solver.run import preload, run_case
     from solver.scene import parse_scene
     if repeats < 1:
         raise ValueError(f"repeats must be at least 1 (got {repeats})")
     if repeats > 1 and not 0.0 < perturbation < 0.01:
         raise ValueError(f"the perturbation must lie in (0, 0.01) (got {perturbation}): it is meant to be tiny")
     out.mkdir(parents=True, exist_ok=True)
+    # the libraries a run loads on its way, loaded once before the first timed run: the first preset would
+    # carry them alone (2.5-2.9 s, session 26), and a worker's solver process has them loaded before its case
+    library_load_s = preload()
     factors = perturbation_factors(repeats, perturbation)
     rows = []
     sizes = []
@@ -148,7 +151,8 @@ def accuracy_study(scene: Scene, presets: list[str], out: Path, threads: int | N
                           if reference and value is not None else None)
         r["spread_pct"] = spread_pct(member) if repeats > 1 else None
     result = {"rows": rows, "judged_on": kind, "reference": reference, "reference_basis": basis,
-              "repeats": repeats, "perturbation": perturbation if repeats > 1 else 0.0}
+              "repeats": repeats, "perturbation": perturbation if repeats > 1 else 0.0,
+              "library_load_s": round(library_load_s, 2)}
     _write(result, out)
     return result
 
@@ -170,6 +174,9 @@ def _write(result: dict, out: Path) -> None:
 
     lines = [f"Error of the {result['judged_on']} against the {result['reference_basis']} "
              f"({result['reference']:.4g}).", ""]
+    if result.get("library_load_s") is not None:
+        lines[0] += (f" Wall times are each run's own: the solver's libraries were loaded once before the first "
+                     f"({result['library_load_s']} s), as a worker's solver process loads them before its case.")
     if repeats > 1:
         lines[0] += (f" Each preset ran {repeats} times, the impact velocity nudged by ±{result['perturbation']:g} "
                      "(relative) between runs: values are the mean (min–max), and an error smaller than the "
@@ -217,4 +224,6 @@ def format_rows(result: dict) -> str:
             line += f" {r['spread_pct'] if r['spread_pct'] is not None else '–':>9}"
         lines.append(line)
     lines.append(f"error of the {result['judged_on']} against the {result['reference_basis']}")
+    if result.get("library_load_s") is not None:
+        lines.append(f"libraries loaded once before the first run: {result['library_load_s']} s (not in the wall times)")
     return "\n".join(lines)

@@ -1,7 +1,9 @@
 """`woundsim-worker`: claims cases from the queue and runs each in a spawned solver process.
 
-One worker process supervises `--processes N` slots. A slot claims a job (a lease), starts the solver
-in a fresh `spawn`ed process (numba's OpenMP layer kills a child forked after a parallel region),
+One worker process supervises `--processes N` slots. A slot claims a job (a lease), hands it to a
+fresh `spawn`ed solver process (numba's OpenMP layer kills a child forked after a parallel region) --
+one the slot started while it waited for work, so that its libraries are already loaded
+(`WOUNDSIM_WARM_SOLVER`, worker.runner), or one started then --
 copies the solver's progress into the job row (throttled; every write also renews the lease and reads
 the cancel flag), and settles the job when the process ends: successful (fenced on the lease),
 failed "case" (solver.errors.CaseError), failed "system" or back to the queue (anything else, while
@@ -105,6 +107,36 @@ def _read_summary(out_dir: Path, returned: dict | None) -> dict:
 
 # ---- the supervisor ---------------------------------------------------------------------------
 
+class SolverProcess:
+    """A spawned solver process (worker.runner.solver_process), its pipes and its cancel flag."""
+
+    def __init__(self, proc, recv, assignment, cancel_event):
+        self.proc, self.recv, self.assignment, self.cancel_event = proc, recv, assignment, cancel_event
+
+    def assign(self, job_id: str, inputs: dict, out_dir: Path) -> bool:
+        """Send the process its case (once); False if it is gone."""
+        try:
+            self.assignment.send((job_id, inputs, str(out_dir)))
+            return True
+        except (BrokenPipeError, ConnectionResetError, EOFError, OSError):
+            return False
+        finally:
+            self.assignment.close()
+
+    def discard(self) -> None:
+        """End a process that has no case: closing its case pipe ends it once loaded; one still loading
+        its libraries is terminated (it has written nothing)."""
+        self.assignment.close()
+        self.proc.join(0.5)
+        if self.proc.is_alive():
+            self.proc.terminate()
+            self.proc.join(KILL_GRACE_S)
+            if self.proc.is_alive():
+                self.proc.kill()
+                self.proc.join(KILL_GRACE_S)
+        self.recv.close()
+
+
 class Worker:
     def __init__(self, settings: Settings, processes: int = 1, *, threads: int | None = None,
                  grace_s: float = 8.0, exit_when_idle: bool = False, parent_pid: int | None = None):
@@ -124,6 +156,7 @@ class Worker:
         self.idle_slots: set[int] = set()
         self._lock = threading.Lock()
         self.ctx = mp.get_context("spawn")
+        self.spares: dict[int, SolverProcess] = {}     # per slot: a solver process waiting for its case
 
     # signals are installed by run() in the main thread
     def request_stop(self, *_):
@@ -172,10 +205,55 @@ class Worker:
         log.info("worker %s stopped", self.id)
         return 0
 
+    # ---- solver processes
+    def _start_solver(self) -> "SolverProcess":
+        recv, send = self.ctx.Pipe(duplex=False)
+        assign_recv, assign_send = self.ctx.Pipe(duplex=False)
+        cancel_event = self.ctx.Event()
+        proc = self.ctx.Process(target=runner.solver_process, name="woundsim-solver",
+                                args=(self.settings.executor, self.threads, assign_recv, send, cancel_event,
+                                      os.getpid(), self.settings.solver_nice))
+        proc.start()
+        send.close()
+        assign_recv.close()
+        return SolverProcess(proc, recv, assign_send, cancel_event)
+
+    def _solver_for(self, slot: int, job_id: str, inputs: dict, out_dir: Path) -> "SolverProcess":
+        """The slot's waiting solver process (or a new one) with the case sent to it."""
+        solver = self.spares.pop(slot, None)
+        if solver is not None:
+            if solver.proc.is_alive() and solver.assign(job_id, inputs, out_dir):
+                return solver
+            log.warning("slot %d: its waiting solver process had ended (exit code %s); starting one",
+                        slot, solver.proc.exitcode)
+            solver.discard()
+        solver = self._start_solver()
+        if not solver.assign(job_id, inputs, out_dir):
+            log.warning("slot %d: a new solver process ended before it took job %s", slot, job_id)
+        return solver
+
+    def _keep_spare(self, slot: int) -> None:
+        """Start the slot's next solver process now, while the slot waits for work (never while a case runs:
+        the loading would take the running case's CPU)."""
+        if self.settings.warm_solver and slot not in self.spares and not self.stopping.is_set():
+            self.spares[slot] = self._start_solver()
+
+    def _drop_spare(self, slot: int) -> None:
+        solver = self.spares.pop(slot, None)
+        if solver is not None:
+            solver.discard()
+
     def _slot_loop(self, slot: int) -> None:
+        try:
+            self._claim_loop(slot)
+        finally:
+            self._drop_spare(slot)
+
+    def _claim_loop(self, slot: int) -> None:
         poll = self.settings.poll_s
         failures = 0
         while not self.stopping.is_set():
+            self._keep_spare(slot)
             try:
                 claim = queue.claim(self.engine, self.id, self.settings.lease_s)
                 failures = 0
@@ -221,15 +299,8 @@ class Worker:
             return
         log.info("slot %d: job %s attempt %d/%d", slot, job_id, claim.attempts, claim.max_attempts)
 
-        recv, send = self.ctx.Pipe(duplex=False)
-        cancel_event = self.ctx.Event()
-        proc = self.ctx.Process(
-            target=runner.solver_process, name=f"woundsim-solver-{job_id[:8]}",
-            args=(job_id, claim.inputs, str(out_dir), settings.executor, self.threads, send, cancel_event,
-                  os.getpid(), settings.solver_nice))
-        proc.start()
-        send.close()
-
+        solver = self._solver_for(slot, job_id, claim.inputs, out_dir)
+        proc, recv, cancel_event = solver.proc, solver.recv, solver.cancel_event
         try:
             outcome, lease_lost, released = self._supervise(slot, claim, proc, recv, cancel_event)
         except Exception:                  # a bug here must not leave a solver running unsupervised

@@ -1,7 +1,12 @@
 """The solver process: one per case, started with the `spawn` method by the worker's slot.
 
-It imports the solver (and so numba) — the supervising worker and the API never do. It talks to its
-slot through a one-way pipe of messages:
+It imports the solver (and so numba) — the supervising worker and the API never do. It loads the executor's
+module first (and calls that module's `preload()` where it has one: `solver.run.preload` imports the mesh,
+kernels, output and plotting libraries, 2.5 s in a fresh process), then waits for its case on a second pipe
+as `(job id, scene inputs, result folder)`. So a slot can start its next solver process while it waits for
+work (worker.main, `WOUNDSIM_WARM_SOLVER`), and a case claimed then starts on loaded libraries; it still gets
+a process of its own. A process whose case pipe closes before a case comes (the worker stopping) exits. It
+talks to its slot through a one-way pipe of messages:
 
     ("progress", {...})                 a progress dict of the solver (throttled here)
     ("ok", summary | None)              run finished; summary.json is in out_dir
@@ -23,6 +28,7 @@ import math
 import os
 import shutil
 import signal
+import threading
 import time
 import traceback
 from pathlib import Path
@@ -43,6 +49,31 @@ def load_executor(spec: str) -> Callable[..., Any]:
     if not callable(fn):
         raise TypeError(f"executor {spec!r} is not callable")
     return fn
+
+
+def preload_executor(spec: str) -> Callable[..., Any]:
+    """Load the executor and what its module's `preload()` (if it has one) imports ahead of a case."""
+    fn = load_executor(spec)
+    preload = getattr(importlib.import_module(spec.partition(":")[0]), "preload", None)
+    if callable(preload):
+        preload()
+    return fn
+
+
+ASSIGNMENT_POLL_S = 1.0      # how often a solver process waiting for its case checks that its worker lives
+
+
+def wait_for_case(assignment, parent_pid: int) -> tuple | None:
+    """The (job id, inputs, result folder) the slot sends; None when the slot closed the pipe unused or the
+    worker died (the process then has nothing to clean up: no case, no output)."""
+    while True:
+        try:
+            if assignment.poll(ASSIGNMENT_POLL_S):
+                return tuple(assignment.recv())
+        except (EOFError, OSError):
+            return None
+        if os.getppid() != parent_pid:
+            return None
 
 
 STORAGE_ERRNOS = {errno.ENOSPC: "no space left on device", errno.EDQUOT: "disk quota exceeded",
@@ -97,13 +128,29 @@ def lower_priority(nice: int) -> None:
         pass
 
 
-def solver_process(job_id: str, inputs: dict, out_dir: str, executor: str, threads: int,
-                   conn, cancel_event, parent_pid: int, nice: int = 0) -> None:
+def solver_process(executor: str, threads: int, assignment, conn, cancel_event, parent_pid: int,
+                   nice: int = 0) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)          # the supervisor decides when to stop us
     if nice > 0:
         lower_priority(min(nice, 19))
     for var in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[var] = str(threads)                     # before numba/numpy are imported
+    loaded: dict[str, Any] = {}
+
+    def load() -> None:
+        try:
+            loaded["fn"] = preload_executor(executor)
+        except BaseException:  # noqa: BLE001 - reported as the case's system failure once a case comes
+            loaded["failure"] = traceback.format_exc()
+
+    # loading in a thread, so that a case that comes while it runs is told why it waits (a cold kernel
+    # cache takes minutes to compile, solver/kernels/warmup.py)
+    loader = threading.Thread(target=load, name="solver-preload", daemon=True)
+    loader.start()
+    case = wait_for_case(assignment, parent_pid)
+    if case is None:
+        os._exit(0)
+    _job_id, inputs, out_dir = case
 
     def orphaned() -> bool:
         return os.getppid() != parent_pid
@@ -146,6 +193,14 @@ def solver_process(job_id: str, inputs: dict, out_dir: str, executor: str, threa
     except Exception:  # pragma: no cover - the solver package is part of the install
         send(("system", "the solver package cannot be imported", traceback.format_exc()))
         return
+    if loader.is_alive():
+        progress({"fraction": 0.0, "message": "loading the solver's libraries (after an install or update its "
+                                              "kernels are compiled first: about 3 min on 2 cores)"})
+        loader.join()
+    fn = loaded.get("fn")
+    if fn is None:
+        send(("system", "the executor could not be loaded", loaded.get("failure")))
+        return
     try:
         from pydantic import ValidationError
         from solver.scene import Scene, describe_validation_error
@@ -154,7 +209,6 @@ def solver_process(job_id: str, inputs: dict, out_dir: str, executor: str, threa
         except ValidationError as exc:
             fields = "; ".join(f"{e['field']}: {e['message']}" for e in describe_validation_error(exc))
             raise CaseError(f"the stored scene no longer validates: {fields}") from None
-        fn = load_executor(executor)
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         summary = fn(scene, out, progress, should_cancel, threads)
