@@ -32,7 +32,10 @@ def test_study_accuracy_cli_json(tmp_path):
                            "preview,standard", "-o", str(tmp_path / "study"), "--json"],
                           capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    rows = json.loads(proc.stdout)["rows"]
+    printed = json.loads(proc.stdout)
+    rows = printed["rows"]
+    # the libraries were loaded before the first timed run, and the time that took is said apart
+    assert printed["library_load_s"] >= 0.0
     assert [r["preset"] for r in rows] == ["preview", "standard"]
     for r in rows:
         assert set(r) >= {"preset", "elements", "steps", "wall_s", "predicted_s", "depth_mm",
@@ -44,3 +47,4 @@ def test_study_accuracy_cli_json(tmp_path):
     assert all(r["exit_velocity_m_s"] is None for r in rows)
     table = (tmp_path / "study" / "accuracy_study.md").read_text()
     assert "None" not in table and "| – |" in table
+    assert f"loaded once before the first ({printed['library_load_s']} s)" in table
