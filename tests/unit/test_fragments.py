@@ -36,22 +36,26 @@ def test_the_heaviest_piece_is_the_remnant_and_the_rest_are_fragments_heaviest_f
     assert [list(f) for f in fragments] == [[3, 4, 5, 6], [0, 1]]
 
 
-def test_a_fragment_past_the_back_face_is_neither_the_bullets_depth_nor_its_exit(tmp_path):
+def _ball_with_its_nose_cut_off(tmp_path):
+    """A deformable BB in a small block whose nose cap is cut off by eroding a slab across the ball a third of
+    the way from its nose; returns the case, its recorder and the nose cap's and the tail's elements."""
     scene = parse_scene({"projectile": "bb-4.5", "impact_velocity_m_s": 180.0, "preset": "preview",
                          "block": {"length_mm": 20, "width_mm": 30, "height_mm": 30},
                          "effects": {"rigid_projectile": False, "model_extent": "full"},
                          "outputs": {"vtkhdf": False, "vtp": False, "plots": False}})
     case = build_case(scene)
     recorder = CaseRecorder(case, tmp_path, 1e-5)
-    m = case.model
     elements = case.projectile_element_ids
-    z = m.x0[m.conn[elements], 2].mean(axis=1)
-    # erode a slab across the ball a third of the way from its nose: the nose cap breaks away
+    z = case.model.x0[case.model.conn[elements], 2].mean(axis=1)
     cut = z.max() - 0.33 * (z.max() - z.min())
     slab = np.abs(z - cut) < 0.12 * (z.max() - z.min())
-    m.alive[elements[slab]] = 0.0
-    nose = elements[~slab & (z > cut)]
-    tail = elements[~slab & (z < cut)]
+    case.model.alive[elements[slab]] = 0.0
+    return case, recorder, elements[~slab & (z > cut)], elements[~slab & (z < cut)]
+
+
+def test_a_fragment_past_the_back_face_is_neither_the_bullets_depth_nor_its_exit(tmp_path):
+    case, recorder, nose, tail = _ball_with_its_nose_cut_off(tmp_path)
+    m = case.model
     assert len(nose) and len(tail)
     # the nose cap flies 625 mm past the back face, the tail stays near the front face
     nose_nodes = np.unique(m.conn[nose])
@@ -84,19 +88,9 @@ def test_a_fragment_that_leaves_through_a_side_face_has_exited_like_the_remnant(
     """The fragment's exit is the remnant's test (CaseRecorder._outside): past the back face or outside a
     side face. Until session 26 only the back face counted, so a piece thrown out of a side face was listed
     as still in the block while a remnant leaving the same way had exited."""
-    scene = parse_scene({"projectile": "bb-4.5", "impact_velocity_m_s": 180.0, "preset": "preview",
-                         "block": {"length_mm": 20, "width_mm": 30, "height_mm": 30},
-                         "effects": {"rigid_projectile": False, "model_extent": "full"},
-                         "outputs": {"vtkhdf": False, "vtp": False, "plots": False}})
-    case = build_case(scene)
-    recorder = CaseRecorder(case, tmp_path, 1e-5)
+    case, recorder, nose, _tail = _ball_with_its_nose_cut_off(tmp_path)
     m = case.model
-    elements = case.projectile_element_ids
-    z = m.x0[m.conn[elements], 2].mean(axis=1)
-    cut = z.max() - 0.33 * (z.max() - z.min())
-    slab = np.abs(z - cut) < 0.12 * (z.max() - z.min())
-    m.alive[elements[slab]] = 0.0
-    nose_nodes = np.unique(m.conn[elements[~slab & (z > cut)]])
+    nose_nodes = np.unique(m.conn[nose])
     # the nose cap half way down the block, either 10 mm beyond the +x side face or 5 mm inside it
     m.x[nose_nodes, 2] += 0.5 * case.block_length
     beyond = recorder.block_hi[0] + (0.010 if where == "side" else -0.005)
