@@ -113,10 +113,10 @@ class SolverProcess:
     def __init__(self, proc, recv, assignment, cancel_event):
         self.proc, self.recv, self.assignment, self.cancel_event = proc, recv, assignment, cancel_event
 
-    def assign(self, job_id: str, inputs: dict, out_dir: Path) -> bool:
+    def assign(self, inputs: dict, out_dir: Path) -> bool:
         """Send the process its case (once); False if it is gone."""
         try:
-            self.assignment.send((job_id, inputs, str(out_dir)))
+            self.assignment.send((inputs, str(out_dir)))
             return True
         except (BrokenPipeError, ConnectionResetError, EOFError, OSError):
             return False
@@ -222,13 +222,13 @@ class Worker:
         """The slot's waiting solver process (or a new one) with the case sent to it."""
         solver = self.spares.pop(slot, None)
         if solver is not None:
-            if solver.proc.is_alive() and solver.assign(job_id, inputs, out_dir):
+            if solver.proc.is_alive() and solver.assign(inputs, out_dir):
                 return solver
             log.warning("slot %d: its waiting solver process had ended (exit code %s); starting one",
                         slot, solver.proc.exitcode)
             solver.discard()
         solver = self._start_solver()
-        if not solver.assign(job_id, inputs, out_dir):
+        if not solver.assign(inputs, out_dir):
             log.warning("slot %d: a new solver process ended before it took job %s", slot, job_id)
         return solver
 

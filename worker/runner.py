@@ -3,7 +3,7 @@
 It imports the solver (and so numba) — the supervising worker and the API never do. It loads the executor's
 module first (and calls that module's `preload()` where it has one: `solver.run.preload` imports the mesh,
 kernels, output and plotting libraries, 2.5 s in a fresh process), then waits for its case on a second pipe
-as `(job id, scene inputs, result folder)`. So a slot can start its next solver process while it waits for
+as `(scene inputs, result folder)`. So a slot can start its next solver process while it waits for
 work (worker.main, `WOUNDSIM_WARM_SOLVER`), and a case claimed then starts on loaded libraries; it still gets
 a process of its own. A process whose case pipe closes before a case comes (the worker stopping) exits. It
 talks to its slot through a one-way pipe of messages:
@@ -64,7 +64,7 @@ ASSIGNMENT_POLL_S = 1.0      # how often a solver process waiting for its case c
 
 
 def wait_for_case(assignment, parent_pid: int) -> tuple | None:
-    """The (job id, inputs, result folder) the slot sends; None when the slot closed the pipe unused or the
+    """The (inputs, result folder) the slot sends; None when the slot closed the pipe unused or the
     worker died (the process then has nothing to clean up: no case, no output)."""
     while True:
         try:
@@ -150,7 +150,7 @@ def solver_process(executor: str, threads: int, assignment, conn, cancel_event, 
     case = wait_for_case(assignment, parent_pid)
     if case is None:
         os._exit(0)
-    _job_id, inputs, out_dir = case
+    inputs, out_dir = case
 
     def orphaned() -> bool:
         return os.getppid() != parent_pid
