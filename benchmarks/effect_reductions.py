@@ -64,11 +64,13 @@ def main(argv=None) -> int:
                          "unreduced_elements": full["timings"]["elements"], "unreduced_steps": full["timings"]["steps"]})
 
     for name in cases.SUBCYCLING_SCENES:
-        planner, reduced, full = cases.subcycling_runs(runner, name)
+        planner, reduced_members, full_members = cases.subcycling_runs(runner, name)
+        reduced, full = reduced_members[0], full_members[0]
         work_ratio, wall_ratio = cases.cost_ratios(reduced, full)
         by_planner = "" if cases.decision(planner, "time_subcycling") else ", forced on (planner: off)"
         for headline in ("exit_velocity_m_s", "max_stressed_zone_diameter_mm"):
-            a, b = reduced["headline"][headline], full["headline"][headline]
+            # (the means of the members: the BB scenes run ENSEMBLE_MEMBERS per side, as in the test)
+            a, b = cases.mean_headline(reduced_members, headline), cases.mean_headline(full_members, headline)
             diff = 100 * cases.relative_difference(a, b) if a is not None and b is not None else None
             rows.append({"reduction": f"time subcycling ({name}{by_planner})", "headline": headline,
                          "reduced": a, "unreduced": b, "difference_percent": diff,

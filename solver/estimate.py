@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from solver.cycle_step import cheapest_step_fraction
 from solver.effects import expects_tumble, plan_effects
 from solver.mesh.block import PROTECTED_DIAMETERS, PROTECTED_RADII, estimate_block_counts, estimate_cell_heights
 from solver.presets import PRESETS, AccuracyPreset, accuracy_cautions
@@ -188,11 +189,16 @@ def stable_time_step(scene: Scene, preset_name: str, rigid: bool, finest: float,
 
 
 def predicted_steps(scene: Scene, preset_name: str, rigid: bool, finest: float, t_end: float,
-                    speeds: list[float]) -> int:
+                    speeds: list[float], subcycled: tuple[str, bool] | None = None) -> int:
     """Steps to t_end: the time step follows the projectile's speed along the Poncelet path
     (speeds, one per PONCELET_DT: contact-limited while fast, gel-limited as it slows), and stays
-    at its at-rest value once the path ends (stopped, or one length beyond the block)."""
-    return int(math.ceil(_step_samples(scene, preset_name, rigid, finest, t_end, speeds)[1].sum()))
+    at its at-rest value once the path ends (stopped, or one length beyond the block). subcycled:
+    (model extent, far-field coarsening) of a subcycled run, whose steps are the fraction of the
+    stable ones that costs least (subcycled_update_share)."""
+    dts, steps, depths = _step_samples(scene, preset_name, rigid, finest, t_end, speeds)
+    if subcycled is not None:
+        return int(math.ceil(subcycled_update_share(scene, preset_name, *subcycled, dts, steps, depths)[1]))
+    return int(math.ceil(steps.sum()))
 
 
 def _step_samples(scene: Scene, preset_name: str, rigid: bool, finest: float, t_end: float,
@@ -222,13 +228,15 @@ SUBCYCLE_MAX_LEVEL, SUBCYCLE_LEVEL_MARGIN, SUBCYCLE_ZONE_RADII = 2, 1.25, 6.0
 
 
 def subcycled_update_share(scene: Scene, preset_name: str, symmetry: str, far_field_coarsening: bool,
-                           dts: np.ndarray, steps: np.ndarray, depths: np.ndarray) -> float:
-    """Element updates with time subcycling over those without, along the step samples of
+                           dts: np.ndarray, steps: np.ndarray, depths: np.ndarray) -> tuple[float, float]:
+    """(element updates with time subcycling over those without, steps) along the step samples of
     _step_samples. A gel cell of time-step length h (undeformed: stable step h / c0) takes the
-    largest level k <= SUBCYCLE_MAX_LEVEL with h / c0 >= margin 2^k dt / safety (the rule of
-    solver/kernels/subcycle.py assign_levels, dt / safety standing for the smallest cell step) and
-    is updated every 2^k steps, except the cells within SUBCYCLE_ZONE_RADII projectile radii of the
-    projectile's box (taken on the shot line, nose at the sample's depth), updated every step."""
+    largest level k <= SUBCYCLE_MAX_LEVEL with h / c0 >= margin 2^k s dt / safety (the rule of
+    solver/kernels/subcycle.py assign_levels, dt / safety standing for the smallest cell step, s the
+    fraction of the stable step that costs least, solver/cycle_step.py: the sample then takes 1 / s
+    times its steps) and is updated every 2^k steps, except the cells within SUBCYCLE_ZONE_RADII
+    projectile radii of the projectile's box (taken on the shot line, nose at the sample's depth),
+    updated every step."""
     preset = PRESETS[preset_name]
     info = scene.projectile_info()
     heights, counts, reach = estimate_cell_heights(**gel_mesh_parameters(scene, preset), symmetry=symmetry,
@@ -242,16 +250,25 @@ def subcycled_update_share(scene: Scene, preset_name: str, symmetry: str, far_fi
     length = scene.block.length_mm * 1e-3
     total = counts.sum()
     updates = 0.0
+    subcycled_steps = 0.0
+    fractions = {}
     for dt, n_steps, nose in zip(dts, steps, depths):
         ratio = preset.time_step_safety * heights / GEL_C0 / (SUBCYCLE_LEVEL_MARGIN * dt)
-        level = np.clip(np.floor(np.log2(np.maximum(ratio, 1e-300))), 0, SUBCYCLE_MAX_LEVEL)
+        # (one choice per 0.1 % of step keeps the estimate instant: 0.27 against 0.45 s for the 7N6 scene's
+        # four presets, its preview's predicted update share 0.492 against 0.491)
+        key = round(math.log(dt) * 1000.0)
+        if key not in fractions:
+            fractions[key] = cheapest_step_fraction(ratio, counts, total, total, SUBCYCLE_MAX_LEVEL)
+        fraction = fractions[key]
+        level = np.clip(np.floor(np.log2(np.maximum(ratio / fraction, 1e-300)) + 1e-9), 0, SUBCYCLE_MAX_LEVEL)
         share = counts / 2.0 ** level
         # the zone's z range over the block, as a fraction of its length
         z_lo, z_hi = max(0.0, nose - info.length - zone), min(length, nose + zone)
         z_fraction = max(0.0, z_hi - z_lo) / length
         share = share + in_zone_columns * counts * z_fraction * (1.0 - 1.0 / 2.0 ** level)
-        updates += n_steps * share.sum() / total
-    return float(updates / steps.sum()) if steps.sum() > 0 else 1.0
+        updates += n_steps / fraction * share.sum() / total
+        subcycled_steps += n_steps / fraction
+    return (float(updates / subcycled_steps), float(subcycled_steps)) if subcycled_steps > 0 else (1.0, 0.0)
 
 
 def estimate_scene(scene: Scene, threads: int = 1) -> dict:
@@ -275,8 +292,12 @@ def estimate_scene(scene: Scene, threads: int = 1) -> dict:
         dt = stable_time_step(scene, name, effects.rigid_projectile, finest)
         dts, step_samples, depths = _step_samples(scene, name, effects.rigid_projectile, finest, t_end, speeds)
         steps = int(math.ceil(step_samples.sum()))
-        update_share = (subcycled_update_share(scene, name, effects.model_extent, effects.far_field_coarsening,
-                                               dts, step_samples, depths) if effects.time_subcycling else 1.0)
+        update_share = 1.0
+        if effects.time_subcycling:
+            update_share, subcycled_steps = subcycled_update_share(scene, name, effects.model_extent,
+                                                                   effects.far_field_coarsening, dts, step_samples,
+                                                                   depths)
+            steps = int(math.ceil(subcycled_steps))
         # the most the run may take: went on to the end-time cap, slowly (at the rest time step)
         steps_cap = steps + (int(math.ceil((t_cap - t_end) / stable_time_step(
             scene, name, effects.rigid_projectile, finest, 0.0))) if t_cap > t_end else 0)

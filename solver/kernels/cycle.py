@@ -102,9 +102,10 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
             if phase == 0:
                 # every element was updated with its fresh stable step: the levels of this cycle, so
                 # that 2^k dt_new stays 1/LEVEL_MARGIN inside each element's own limit (subcycle.py)
-                assign_levels(sub_state, elem_level, elem_dt_stable, node_level, alive, material, mat_params, conn,
-                              x, node_slot_ptr, node_slots, projectile_nodes, tie_slaves, tie_masters,
-                              dt_new / safety)
+                # (at the stable step or the fraction of it that costs least: assign_levels)
+                dt_new *= assign_levels(sub_state, elem_level, elem_dt_stable, node_level, alive, material, mat_params,
+                                        conn, x, node_slot_ptr, node_slots, projectile_nodes, tie_slaves, tie_masters,
+                                        dt_new / safety)
                 counts = level_counts(elem_level, alive, max_level)
                 # a cycle with no coarse node ends after this step (below): its updates count once
                 steps_in_cycle = 1 if sub_state[SUB_COARSEST] == 0 else period

@@ -32,7 +32,9 @@ Yen & Mullen 1979 ("Mixed methods for time integration", CMAME 17/18) as LS-DYNA
 - levels are assigned after the first element pass of each major cycle (every element is updated
   there, with its fresh stable step dt_e): the cycle's step dt is safety x min(dt_e) or the
   contact's limit (which often holds it lower: 7N6 preview at 0.2 ms, 0.22 us against 0.9 x
-  0.40 us), and k_e is the largest k <= MAX_LEVEL with safety dt_e >= LEVEL_MARGIN 2^k dt; the
+  0.40 us), or the fraction of it that costs least per unit of simulated time (solver/cycle_step.py:
+  a step a few per cent shorter can lift most cells one level up), and k_e is the largest
+  k <= MAX_LEVEL with safety dt_e >= LEVEL_MARGIN 2^k dt; the
   later substeps take safety x min(dt_e / 2^k_e) over the elements updated in them, the contact's
   limit, and never more than the cycle's earlier substeps, so an element's whole period stays
   within its own Courant limit, and the margin leaves room for its step to shrink before its
@@ -51,6 +53,7 @@ import numpy as np
 import numba
 from numba import prange
 
+from solver.cycle_step import MIN_STEP_FRACTION, STEP_CHOICES_PER_OCTAVE, cheapest_step_fraction
 from solver.erosion import ALIVE
 from solver.materials import params as P
 
@@ -74,9 +77,11 @@ LEVEL_MARGIN = 1.25
 ZONE_RADII = 6.0
 
 # slots of the subcycling state vector (float64); SUB_ELAPSED + k: time since the start of the
-# current period of level k
+# current period of level k; SUB_MIN_STEP_FRACTION: the shortest step the cycle may choose, as a fraction of
+# the stable one (solver/cycle_step.py; 1.0: always the stable step)
 SUB_PHASE, SUB_DT, SUB_MAX_LEVEL, SUB_ZONE, SUB_COARSEST, SUB_UPDATES, SUB_FULL_UPDATES = 0, 1, 2, 3, 4, 5, 6
-SUB_ELAPSED = 7
+SUB_MIN_STEP_FRACTION = 7
+SUB_ELAPSED = 8
 N_SUB = SUB_ELAPSED + MAX_LEVEL + 1
 
 
@@ -87,6 +92,7 @@ def new_subcycle_state(n_elements: int, n_nodes: int, on: bool, zone_radius: flo
     for both)."""
     state = np.zeros(N_SUB)
     state[SUB_MAX_LEVEL] = MAX_LEVEL
+    state[SUB_MIN_STEP_FRACTION] = MIN_STEP_FRACTION
     state[SUB_ZONE] = zone_radius
     if not on:
         return (state, np.zeros(0, np.int8), np.zeros(0), np.zeros(0), np.zeros((0, 0, 3)), np.zeros(0, np.int8),
@@ -111,12 +117,36 @@ def snapshot_positions(x_snapshot, x, phase):
 CHUNK = 2048
 
 
+# the cycle's step: the stable one or the fraction of it that costs least (solver/cycle_step.py, shared with
+# the cost estimate); its candidates' thresholds are the edges of the histogram assign_levels fills
+_cheapest_step_fraction = numba.njit(cache=True)(cheapest_step_fraction)
+
+
+@numba.njit(cache=True)
+def _octave_bin(y, edges):
+    """Index i with edges[i] <= y < edges[i + 1] (edges ascending, y >= edges[0]; len(edges) - 1 at or
+    above the last)."""
+    lo = 0
+    hi = edges.shape[0] - 1
+    if y >= edges[hi]:
+        return hi
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if y >= edges[mid]:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
 @numba.njit(parallel=True, cache=True)
 def assign_levels(state, elem_level, elem_dt_stable, node_level, alive, material, mp, conn, x,
                   node_slot_ptr, node_slots, projectile_nodes, tie_slaves, tie_masters, dt_reference):
     """Levels for the major cycle that starts now (see the module text), right after its first
     element pass: elem_dt_stable holds every element's fresh stable step, dt_reference is the
-    cycle's step over the safety factor (the element step it corresponds to)."""
+    stable step over the safety factor (the element step it corresponds to). Returns the fraction of
+    the stable step the levels were assigned for, the one that costs least (cheapest_step_fraction;
+    1.0 or below): the cycle steps at that fraction of the stable step."""
     n_elements = conn.shape[0]
     n_nodes = x.shape[0]
     max_level = int(state[SUB_MAX_LEVEL])
@@ -129,27 +159,62 @@ def assign_levels(state, elem_level, elem_dt_stable, node_level, alive, material
         hi0 = max(hi0, x[n, 0]); hi1 = max(hi1, x[n, 1]); hi2 = max(hi2, x[n, 2])
     zone = state[SUB_ZONE]
     lo0 -= zone; lo1 -= zone; lo2 -= zone; hi0 += zone; hi1 += zone; hi2 += zone
+    valid = dt_reference > 0.0 and dt_reference < 1e300
     reference = LEVEL_MARGIN * dt_reference
+    n_bins = max_level * STEP_CHOICES_PER_OCTAVE
+    edges = np.empty(n_bins + 1)
+    for i in range(n_bins + 1):
+        edges[i] = 2.0 ** (i / STEP_CHOICES_PER_OCTAVE)
+    histograms = np.zeros((n_chunks, n_bins + 1), np.int64)     # (the last column: above the top edge)
+    live_counts = np.zeros(n_chunks, np.int64)
+    # pass 1: which cells may take a coarse level at all (elem_level = max_level) and the histogram of
+    # their steps over the range the candidate steps can reach (y >= 1: level 1 at half the stable step)
     for c in prange(n_chunks):
+        live = 0
         for e in range(c * CHUNK, min((c + 1) * CHUNK, n_elements)):
-            level = 0
+            if alive[e] > 0.0:
+                live += 1
+            cap = 0
             # a failing cell (0 < alive < 1) stays at level 0: its step grows as its force fades
             # (solver/erosion.failing_element_time_step), and a coarse level would hold its fading
             # force over several fine steps
-            if alive[e] >= ALIVE and dt_reference > 0.0 and dt_reference < 1e300 \
-                    and mp[material[e], P.ELEMENT_FORMULATION] != P.SELECTIVE_REDUCED:
+            if alive[e] >= ALIVE and valid and mp[material[e], P.ELEMENT_FORMULATION] != P.SELECTIVE_REDUCED:
+                y = elem_dt_stable[e] / reference
+                if y >= 1.0:
+                    cap = max_level
+                    for a in range(8):
+                        n = conn[e, a]
+                        if lo0 <= x[n, 0] <= hi0 and lo1 <= x[n, 1] <= hi1 and lo2 <= x[n, 2] <= hi2:
+                            cap = 0
+                            break
+                    if cap > 0:
+                        histograms[c, _octave_bin(y, edges)] += 1
+            elem_level[e] = cap
+        live_counts[c] = live
+    fraction = 1.0
+    if valid:
+        # each bin stands for its cells at its lower edge: for the candidate steps, whose thresholds are
+        # edges too, that is exact (the last column holds the cells above the top edge)
+        weight = np.zeros(n_bins + 1)
+        n_live = 0
+        for c in range(n_chunks):
+            n_live += live_counts[c]
+            for i in range(n_bins + 1):
+                weight[i] += histograms[c, i]
+        fraction = _cheapest_step_fraction(edges, weight, n_live, n_elements, max_level,
+                                           state[SUB_MIN_STEP_FRACTION])
+    reference = reference * fraction
+    # pass 2: the largest level k <= the cap with dt_e >= LEVEL_MARGIN 2^k x the chosen reference
+    for c in prange(n_chunks):
+        for e in range(c * CHUNK, min((c + 1) * CHUNK, n_elements)):
+            if elem_level[e] > 0:
                 ratio = elem_dt_stable[e] / reference
+                level = 0
                 bound = 2.0
                 while level < max_level and ratio >= bound:
                     level += 1
                     bound *= 2.0
-                if level > 0:
-                    for a in range(8):
-                        n = conn[e, a]
-                        if lo0 <= x[n, 0] <= hi0 and lo1 <= x[n, 1] <= hi1 and lo2 <= x[n, 2] <= hi2:
-                            level = 0
-                            break
-            elem_level[e] = level
+                elem_level[e] = level
     n_node_chunks = (n_nodes + CHUNK - 1) // CHUNK
     for c in prange(n_node_chunks):
         for n in range(c * CHUNK, min((c + 1) * CHUNK, n_nodes)):
@@ -176,6 +241,7 @@ def assign_levels(state, elem_level, elem_dt_stable, node_level, alive, material
     for n in range(n_nodes):
         coarsest = max(coarsest, int(node_level[n]))
     state[SUB_COARSEST] = coarsest
+    return fraction
 
 
 @numba.njit(cache=True)

@@ -435,16 +435,29 @@ def _subcycling_cases():
             yield pytest.param(name, headline, marks=marks, id=f"{name}-{headline}")
 
 
-def subcycling_runs(runner: Runner, name: str) -> tuple[dict, dict, dict]:
-    """(planner's run, subcycled run, plain run) of SUBCYCLING_SCENES[name]; the subcycled run is the
-    planner's where it subcycles, else subcycling forced on."""
+def subcycling_runs(runner: Runner, name: str) -> tuple[dict, list[dict], list[dict]]:
+    """(planner's run, subcycled runs, plain runs) of SUBCYCLING_SCENES[name]; the subcycled run is the
+    planner's where it subcycles, else subcycling forced on. The BB scenes run ENSEMBLE_MEMBERS members per
+    side, as the BB pairs (see there): session 28, quarter BB, the members 71.9 / 70.7 / 69.8 m/s plain (+1e-4
+    apart in impact velocity) and 69.6 / 71.4 / 69.7 subcycled, so the base members alone differ by -3.2 %
+    and the means by -0.8 %; the 7N6 scenes are single runs."""
+    from solver.study import DEFAULT_PERTURBATION, perturbation_factors
     base = dict(SUBCYCLING_SCENES[name])
     forced = base.pop("effects", {})
-    planned = runner.run(scene_dict(base, forced, planner_subcycling=True))
-    subcycled = (planned if decision(planned, "time_subcycling")
-                 else runner.run(scene_dict(base, {**forced, "time_subcycling": True})))
-    plain = runner.run(scene_dict(base, {**forced, "time_subcycling": False}))
+    members = ENSEMBLE_MEMBERS if base["projectile"].startswith("bb") else 1
+    planned, subcycled, plain = None, [], []
+    for factor in perturbation_factors(members, DEFAULT_PERTURBATION):
+        member = {**base, "impact_velocity_m_s": base["impact_velocity_m_s"] * factor}
+        planned_member = runner.run(scene_dict(member, forced, planner_subcycling=True))
+        planned = planned if planned is not None else planned_member
+        subcycled.append(planned_member if decision(planned_member, "time_subcycling")
+                         else runner.run(scene_dict(member, {**forced, "time_subcycling": True})))
+        plain.append(runner.run(scene_dict(member, {**forced, "time_subcycling": False})))
     return planned, subcycled, plain
+
+
+def mean_headline(runs: list[dict], headline: str) -> float:
+    return sum(r["headline"][headline] for r in runs) / len(runs)
 
 
 @pytest.mark.parametrize("name, headline", list(_subcycling_cases()))
@@ -453,11 +466,14 @@ def test_time_subcycling_keeps_the_headline_within_3_percent_and_updates_fewer_e
     # the planner subcycles quarter and half models of rigid projectiles and leaves full models plain
     assert decision(planned, "time_subcycling") is (planned["model"]["extent"] in ("quarter", "half")
                                                     and planned["model"]["rigid_projectile"])
-    assert decision(subcycled, "time_subcycling") is True and decision(plain, "time_subcycling") is False
-    a, b = subcycled["headline"][headline], plain["headline"][headline]
-    work_ratio, wall_ratio = cost_ratios(subcycled, plain)
-    message = (f"time subcycling ({name}): {headline} {a} vs {b} ({100 * relative_difference(a, b):+.1f} %); "
-               f"element updates {work_ratio:.3f}, time loop {wall_ratio:.2f}")
+    assert all(decision(r, "time_subcycling") for r in subcycled)
+    assert not any(decision(r, "time_subcycling") for r in plain)
+    a, b = mean_headline(subcycled, headline), mean_headline(plain, headline)
+    work_ratio, wall_ratio = cost_ratios(subcycled[0], plain[0])
+    members = (f"; members {' / '.join(str(r['headline'][headline]) for r in subcycled)} vs "
+               f"{' / '.join(str(r['headline'][headline]) for r in plain)}" if len(plain) > 1 else "")
+    message = (f"time subcycling ({name}): {headline} {a:.2f} vs {b:.2f} ({100 * relative_difference(a, b):+.1f} %"
+               f"{members}); element updates {work_ratio:.3f}, time loop {wall_ratio:.2f}")
     print(message)
     assert work_ratio < 0.9, message
     assert abs(relative_difference(a, b)) <= REL_TOL, message

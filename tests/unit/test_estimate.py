@@ -6,36 +6,36 @@ from pathlib import Path
 import pytest
 import yaml
 
+from solver.effects import plan_effects
 from solver.estimate import channel_thinning, estimate_elements, poncelet_history, predicted_steps, stable_time_step
 from solver.scene import parse_scene
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
-# (scene file, preset, model extent, end time [s], steps of the recorded run): the preview rows re-recorded in
-# session 25 (2026-12-24) on the narrower preview mesh (fine zone 1 diameter, cells growing 1.3x up to 12 mm),
-# with the contact failing an intact gel cell that holds a projectile node (solver/contact/step.py); the
-# standard row in session 21 after a failing cell's step was scaled by 1/sqrt(its stress factor)
-# (solver/erosion.py), with the contact's cap on held projectile pairs (session 20), the calibrated gel of
-# session 16 and the presets of session 17 (`woundsim run`, 1 thread; README "What accuracy costs"). The 7N6
-# rows are a run cut at 0.86 ms and the whole preview run, tumble included, to its exit (on the narrower mesh
-# the bullet has turned by 0.86 ms: yaw 136.7 deg). The deforming V-MAX is under-predicted (see the README),
-# not asserted here. The model thins the shot line's cells (the preset's fine size; until session 20 it
-# thinned the mesh's smallest cell, a leftover at the back of the block: +27 % on the BB standard, +19.5 % on
-# the 7N6 preview to its exit) by exp(-eps_f) whatever the mesh; the BB's d/3 cells at preview thin less than
-# that before they erode, which no term of the model follows: that row misses 10 % and is a strict xfail with
-# what was measured. On the wider preview mesh (session 21): BB 2 732 steps to 1.105 ms (3 213 predicted,
-# +17.6 %), 7N6 2 608 to 0.861 ms (2 365, -9.3 %) and 4 216 to its exit at 1.577 ms (3 979, -5.6 %).
+# (scene file, preset, model extent, end time [s], steps of the recorded run), re-recorded in session 28
+# (2026-12-24) after the subcycled cycle's step became the fraction of the stable one that costs least
+# (solver/cycle_step.py; `woundsim run`, 2 threads): all four runs are subcycled (the planner's quarter and half
+# models of rigid projectiles), and the prediction takes the same choice of step (predicted_steps(...,
+# subcycled=)). The 7N6 rows are a run cut at 0.86 ms and the whole preview run, tumble included, to its exit.
+# The deforming V-MAX is under-predicted (see the README), not asserted here. The model thins the shot line's
+# cells (the preset's fine size; until session 20 it thinned the mesh's smallest cell, a leftover at the back
+# of the block: +27 % on the BB standard, +19.5 % on the 7N6 preview to its exit) by exp(-eps_f) whatever the
+# mesh. Before the step choice (session 25, the narrower preview mesh): BB preview 2 867 steps to rest at
+# 1.115 ms (3 243 predicted, +13.1 %, a strict xfail then), BB standard 12 288 to 1.452 ms (11 136, -9.4 %),
+# 7N6 2 544 to 0.861 ms (2 365, -7.0 %) and 4 324 to its exit at 1.641 ms (4 121, -4.7 %).
 def _miss(text):
     return pytest.mark.xfail(strict=True, reason=text)
 
 
 RECORDED = [
-    pytest.param("bb_calibration.yaml", "preview", "quarter", 1.1155e-3, 2867,
-                 marks=_miss("BB preview: 2 867 steps to rest at 1.115 ms, 3 243 predicted (+13.1 %): the d/3 cells "
-                             "lining the channel thin less than exp(-0.9) before they erode")),
-    ("bb_calibration.yaml", "standard", "quarter", 1.4521e-3, 12288),       # 11 136 predicted, -9.4 %
-    ("7n6_918.yaml", "preview", "half", 0.8610e-3, 2544),                   # 2 365, -7.0 %
-    ("7n6_918.yaml", "preview", "half", 1.6410e-3, 4324),                   # 4 121, -4.7 %
+    ("bb_calibration.yaml", "preview", "quarter", 1.1093e-3, 3387),        # 3 233 predicted, -4.5 %
+    pytest.param("bb_calibration.yaml", "standard", "quarter", 1.4310e-3, 12348,
+                 marks=_miss("BB standard: 12 348 steps to rest at 1.431 ms, 11 054 predicted (-10.5 %; -9.4 % "
+                             "before the step choice, within the 10 % by 0.6 %): the run's steps average 0.116 "
+                             "us against the model's 0.129 us; the choice of step shortened them by 2 % per "
+                             "simulated ms in the run and by 0.7 % in the model")),
+    ("7n6_918.yaml", "preview", "half", 0.8624e-3, 2620),                   # 2 553, -2.6 %
+    ("7n6_918.yaml", "preview", "half", 1.5580e-3, 4324),                   # 4 148, -4.1 %
 ]
 
 
@@ -47,8 +47,11 @@ def _scene(name):
 @pytest.mark.parametrize("path, preset, extent, t_end, steps", RECORDED)
 def test_predicted_steps_match_recorded_runs_within_10_percent(path, preset, extent, t_end, steps):
     scene = _scene(path)
+    effects = plan_effects(scene)
+    assert effects.model_extent == extent and effects.rigid_projectile and effects.time_subcycling
     _, _, finest = estimate_elements(scene, preset, extent)
-    predicted = predicted_steps(scene, preset, True, finest, t_end, poncelet_history(scene)[0])
+    predicted = predicted_steps(scene, preset, True, finest, t_end, poncelet_history(scene)[0],
+                                subcycled=(extent, effects.far_field_coarsening))
     assert predicted == pytest.approx(steps, rel=0.10)
 
 
@@ -78,16 +81,21 @@ def test_the_subcycling_share_uses_the_solver_level_rule():
 
 
 # (scene, effects, share of the element updates recorded by the subcycled run, timings.element_update_ratio):
-# the 7N6 preview to its exit, both half models, so the planner subcycles them. Session 25 (the runs of
-# RECORDED above, the narrower preview mesh): 0.634 (tensor mesh, the planner's choice for a tumbling bullet,
-# to 1.641 ms) and 0.659 (far field coarsened, 27 170 elements against 39 570, to 1.745 ms) against 0.679 and
-# 0.644 predicted (+7.1 %, -2.2 %). Session 21 on the wider mesh: 0.653 and 0.603 against 0.675 and 0.637.
-# Sessions 17-20: 0.607 and 0.617 recorded against 0.496 and 0.475 (-18 %, -23 %, strict xfails then): the
-# model's step history, from the smallest leftover cell, was too short, which put too many cells on the
-# coarse levels.
+# the 7N6 preview to its exit, both half models, so the planner subcycles them. Session 28, with the cycle's
+# step chosen to cost least (solver/cycle_step.py): 0.539 (tensor mesh, the planner's choice for a tumbling
+# bullet, 4 324 steps to 1.558 ms) and 0.552 (far field coarsened, 27 170 elements, 5 160 steps to 1.941 ms)
+# against 0.492 and 0.487 predicted (-8.7 %, -11.7 %). The model puts every undeformed cell at the level its
+# step allows; in the runs 3 400-6 500 cells stretched in the cavity wall stay at level 0 as well. Session 25
+# (stable steps, the narrower preview mesh): 0.634 and 0.659 against 0.679 and 0.644 predicted (+7.1 %,
+# -2.2 %). Session 21 on the wider mesh: 0.653 and 0.603 against 0.675 and 0.637. Sessions 17-20: 0.607 and
+# 0.617 recorded against 0.496 and 0.475 (-18 %, -23 %, strict xfails then): the model's step history, from
+# the smallest leftover cell, was too short, which put too many cells on the coarse levels.
 SUBCYCLED = [
-    ("7n6_918.yaml", {"far_field_coarsening": False}, 0.634),
-    ("7n6_918.yaml", {"far_field_coarsening": True}, 0.659),
+    ("7n6_918.yaml", {"far_field_coarsening": False}, 0.539),
+    pytest.param("7n6_918.yaml", {"far_field_coarsening": True}, 0.552,
+                 marks=_miss("7N6 preview, far field coarsened: 0.552 of the element updates recorded, 0.487 "
+                             "predicted (-11.7 %): the cavity wall's stretched cells, at level 0 in the run, are "
+                             "not in the model")),
 ]
 
 

@@ -53,17 +53,18 @@ def test_levels_follow_the_elements_the_projectile_zone_the_metal_and_the_ties()
     # a "projectile" of four gel nodes near the axis: its zone (SUB_ZONE = 10 mm around their box)
     near_axis = np.flatnonzero(np.linalg.norm(model.x[:, :2], axis=1) < 1e-3)[:4]
     state[SUB_ZONE] = 0.01
-    assign_levels(state, elem_level, elem_dt, node_level, model.alive, model.material, model.mat_params,
-                  model.conn, model.x, model.node_slot_ptr, model.node_slots, near_axis.astype(np.int64),
-                  model.tie_slaves, model.tie_masters, state[SUB_DT] / model.time_step_safety)
+    fraction = assign_levels(state, elem_level, elem_dt, node_level, model.alive, model.material, model.mat_params,
+                             model.conn, model.x, model.node_slot_ptr, model.node_slots, near_axis.astype(np.int64),
+                             model.tie_slaves, model.tie_masters, state[SUB_DT] / model.time_step_safety)
+    assert 0.5 <= fraction <= 1.0
     counts = level_counts(elem_level, model.alive, MAX_LEVEL)
     assert counts[0] > 0 and counts[MAX_LEVEL] > 0
     lo, hi = model.x[near_axis].min(axis=0) - 0.01, model.x[near_axis].max(axis=0) + 0.01
     inside = ((model.x >= lo) & (model.x <= hi)).all(axis=1)
     # level k only where the element's own step is at least LEVEL_MARGIN x 2^k x the reference step
     gel = model.material == 0           # (the lead is selective-reduced: level 0, its own time step)
-    # (the reference step: the cycle's step over the safety factor)
-    base = state[SUB_DT] / model.time_step_safety
+    # (the reference step: the cycle's stable step over the safety factor, times the fraction of it chosen)
+    base = fraction * state[SUB_DT] / model.time_step_safety
     ratio = np.where(gel, elem_dt, np.inf) / base
     assert (ratio[elem_level == 2] >= LEVEL_MARGIN * 4 * (1 - 1e-12)).all()
     assert (ratio[elem_level == 1] >= LEVEL_MARGIN * 2 * (1 - 1e-12)).all()
@@ -100,6 +101,29 @@ def test_a_failing_cell_stays_at_level_0():
     assert (elem_level[coarse] == 0).all()
     assert (node_level[model.conn[coarse]] == 0).all()
     assert (np.delete(elem_level, coarse) == MAX_LEVEL).any()          # the others keep theirs
+
+
+def test_the_cycle_takes_a_shorter_step_where_that_lifts_the_cells_a_level():
+    """Every cell's own step 3 % short of what level 1 needs at the stable step, one cell setting that
+    step: the cycle steps at the largest candidate fraction that puts them all at level 1 (2^(-2/32) =
+    0.958; solver/cycle_step.py), and the levels are assigned for that shorter step."""
+    model = _model()
+    sim = Simulation(model, max_energy_error=None, subcycling=True)
+    sim.start()
+    sim.advance(2e-6)
+    state, elem_level, node_level = _levels(sim)
+    _, _, _, elem_dt, _, _, _ = sim._subcycle
+    state[SUB_ZONE] = 0.0
+    reference = state[SUB_DT] / model.time_step_safety
+    elem_dt[:] = 0.97 * LEVEL_MARGIN * 2.0 * reference
+    elem_dt[0] = reference
+    fraction = assign_levels(state, elem_level, elem_dt, node_level, model.alive, model.material, model.mat_params,
+                             model.conn, model.x, model.node_slot_ptr, model.node_slots, np.zeros(0, np.int64),
+                             model.tie_slaves, model.tie_masters, reference)
+    assert fraction == pytest.approx(2.0 ** (-2 / 32))
+    assert elem_level[0] == 0 and (elem_level[1:] == 1).all()
+    # with the stable step itself none of them could have left level 0
+    assert (elem_dt[1:] / reference < LEVEL_MARGIN * 2.0).all()
 
 
 def test_every_call_ends_with_the_nodes_synchronised():
