@@ -38,12 +38,12 @@ PRESETS: dict[str, AccuracyPreset] = {p.name: p for p in (
     AccuracyPreset("standard", 8.0, 1.0, 1.3, 8e-3, 1.0, 3, 0.9, 11, 1e-6,
                    "default, minutes on a lab machine: the shot line resolved with 8 cells per diameter within one "
                    "diameter, then cells growing 1.3x; the gel's strength is calibrated on the FBI BB shot at this "
-                   "preset (84.5 mm when fitted, 86.2 mm since 2026-12-24; FBI 85 +- 10 mm) and the same BB went "
+                   "preset (84.5 mm when fitted, 86.7 mm since 2026-12-24, session 28; FBI 85 +- 10 mm) and the same BB went "
                    "87.2 mm at fine (2026-12-20)"),
     AccuracyPreset("fine", 12.0, 1.0, 1.25, 6e-3, 1.0, 4, 0.9, 21, 0.5e-6,
                    "a finer mesh (about 3x the elements and 4x the time of standard) for convergence checks: "
                    "12 cells per diameter within one diameter; the FBI BB calibration shot went 87.2 mm here "
-                   "(2026-12-20) against 86.2 mm at standard (2026-12-24)"),
+                   "(2026-12-20) against 86.7 mm at standard (2026-12-24)"),
     AccuracyPreset("reference", 16.0, 1.5, 1.2, 4e-3, 1.0, 6, 0.8, 21, 0.25e-6,
                    "convergence reference; expensive"),
 )}
@@ -67,22 +67,22 @@ def accuracy_cautions(preset: str, tumbled: bool, before_the_run: bool = False) 
         # (the depths quoted were measured at fine and preview; reference has no BB run)
         cautions.append({"code": "gel_calibrated_at_standard", "message": (
             f"The gelatin's strength is calibrated on the FBI BB shot at the {CALIBRATED_PRESET} preset. On a "
-            + ("finer mesh the same BB goes a little deeper (87.2 mm at fine, 86.2 mm at standard, FBI 85 ± 10 mm): "
+            + ("finer mesh the same BB goes a little deeper (87.2 mm at fine, 86.7 mm at standard, FBI 85 ± 10 mm): "
                "depths here differ from the validated setting by a few per cent." if deeper else
-               "coarser mesh the same BB goes shorter (51.0 mm at preview, 86.2 mm at standard, FBI 85 ± 10 mm): "
+               "coarser mesh the same BB goes shorter (52.1 mm at preview, 86.7 mm at standard, FBI 85 ± 10 mm): "
                "depths here run well short of the validated setting.")
         )})
     if tumbled and preset == "preview":
         cautions.append({"code": "tumble_chaotic_at_preview", "message": (
             f"{tumble} At preview its exit velocity and neck are chaotic: the 7N6 at 918 m/s exited at "
-            "34.8, 41.2 and 40.3 m/s for impact velocities 1e-4 apart (2026-12-24; 34.7, 70.1 and 111.2 m/s on the "
-            "earlier preview mesh with an earlier gel fit), against 208.9 m/s at standard. Read trends only, or run an "
+            "47.4, 46.1 and 37.9 m/s for impact velocities 1e-4 apart (2026-12-24; 34.8, 41.2 and 40.3 m/s with the "
+            "stable step in every subcycled cycle), against 216.7 m/s at standard. Read trends only, or run an "
             "ensemble (woundsim study accuracy --repeats)."
         )})
     elif tumbled:
         cautions.append({"code": "tumble_not_mesh_converged", "message": (
-            f"{tumble} Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at 208.9 m/s "
-            "at standard (neck 121.0 mm) and at 376.2 m/s at fine (neck 181.1 mm, both 2026-12-24): the coarser "
+            f"{tumble} Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at 216.7 m/s "
+            "at standard (neck 124.3 mm) and at 376.2 m/s at fine (neck 181.1 mm, both 2026-12-24): the coarser "
             "mesh drags the bullet more before it turns, so it turns earlier."
         )})
     return cautions

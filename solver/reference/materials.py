@@ -303,8 +303,9 @@ GELATIN_10PCT_4C_CARD = Material(
 # internal work 0.10) before reaching the FBI band (1.9 MPa: 87.0 mm, 0.187); G raised 3x with
 # 0.8 MPa gives 84.7 mm (HG 0.060) at standard and 86.8 mm at fine (d/12); as landed in session 17
 # (far field kept fine within 5 d, level-0 subcycling zone 6 radii) 84.5 mm and 87.2 mm; with a failing
-# cell's step over sqrt(its stress factor) (session 21, solver/erosion.py) 86.2 mm at standard, not
-# re-fitted. A stiffer
+# cell's step over sqrt(its stress factor) (session 21, solver/erosion.py) 86.2 mm at standard, and 86.7 mm
+# since a subcycled cycle's step became the fraction of the stable one that costs least (session 28,
+# solver/cycle_step.py), not re-fitted. A stiffer
 # gel at ballistic rates goes the way Cronin 2011 reports (strength and stiffness rise with strain
 # rate, physics_reference §1c), but the factor 3 is fitted, not measured: the paper's moduli were not
 # retrieved. Measured values:
@@ -316,7 +317,7 @@ GELATIN_10PCT_4C = GELATIN_10PCT_4C_CARD.with_(
     shear_modulus=2.55e6,                 # [D] calibrated: 3 x the card's 0.85 MPa (fitted, see above)
     strength=J2LinearHardening(
         yield_stress=0.8e6,               # [D] calibrated: BB 179.8 m/s -> 84.5 mm (standard preset;
-                                          # 86.2 mm since session 21, not re-fitted)
+                                          # 86.7 mm since session 28, not re-fitted)
         hardening_modulus=0.001e6,        # [C] Zochowski 2019, EH (§1c)
     ),
     sources={"card": "Zochowski 2019, 12th Eur. LS-DYNA Conf. (MaterialMap)",

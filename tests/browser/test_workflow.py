@@ -91,7 +91,7 @@ def test_submit_follow_results_and_compare(page, service, artifacts):
     assert "did not hold" in caution and "390 MPa" in caution and "steel-1006" in caution, caution
     # and what its preset cannot tell (the synthetic 7N6 tumbles; standard: not mesh-converged)
     accuracy = page.text_content("#accuracy-cautions")
-    assert "not mesh-converged" in accuracy and "208.9 m/s at standard" in accuracy, accuracy
+    assert "not mesh-converged" in accuracy and "216.7 m/s at standard" in accuracy, accuracy
     assert "Widest stressed zone" in labels
     for name in ("depth", "stressed_zone", "velocity_yaw", "energy_deposit"):
         card = page.locator(f'[data-plot="{name}"]')
