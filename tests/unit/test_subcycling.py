@@ -43,19 +43,31 @@ def _levels(sim):
     return state, elem_level, node_level
 
 
-def test_levels_follow_the_elements_the_projectile_zone_the_metal_and_the_ties():
-    model = _model(with_lead=True)
+def _after_first_steps(with_lead=False):
+    """(model, state, element levels, element stable steps, node levels) of a subcycled block run 2 us, when
+    every element has a stable step."""
+    model = _model(with_lead=with_lead)
     sim = Simulation(model, max_energy_error=None, subcycling=True)
     sim.start()
-    sim.advance(2e-6)                                    # every element has a stable step now
+    sim.advance(2e-6)
     state, elem_level, node_level = _levels(sim)
-    _, _, _, elem_dt, _, _, _ = sim._subcycle
+    return model, state, elem_level, sim._subcycle[3], node_level
+
+
+def _assign(model, state, elem_level, elem_dt, node_level, projectile_nodes, reference):
+    """assign_levels on the block's arrays (returns the fraction of the stable step chosen)."""
+    return assign_levels(state, elem_level, elem_dt, node_level, model.alive, model.material, model.mat_params,
+                         model.conn, model.x, model.node_slot_ptr, model.node_slots, projectile_nodes,
+                         model.tie_slaves, model.tie_masters, reference)
+
+
+def test_levels_follow_the_elements_the_projectile_zone_the_metal_and_the_ties():
+    model, state, elem_level, elem_dt, node_level = _after_first_steps(with_lead=True)
     # a "projectile" of four gel nodes near the axis: its zone (SUB_ZONE = 10 mm around their box)
     near_axis = np.flatnonzero(np.linalg.norm(model.x[:, :2], axis=1) < 1e-3)[:4]
     state[SUB_ZONE] = 0.01
-    fraction = assign_levels(state, elem_level, elem_dt, node_level, model.alive, model.material, model.mat_params,
-                             model.conn, model.x, model.node_slot_ptr, model.node_slots, near_axis.astype(np.int64),
-                             model.tie_slaves, model.tie_masters, state[SUB_DT] / model.time_step_safety)
+    fraction = _assign(model, state, elem_level, elem_dt, node_level, near_axis.astype(np.int64),
+                       state[SUB_DT] / model.time_step_safety)
     assert 0.5 <= fraction <= 1.0
     counts = level_counts(elem_level, model.alive, MAX_LEVEL)
     assert counts[0] > 0 and counts[MAX_LEVEL] > 0
@@ -83,21 +95,14 @@ def test_a_failing_cell_stays_at_level_0():
     """A cell in its erosion ramp is updated every fine step, whatever its (scaled) stable step: its step
     grows as its force fades (solver/erosion.failing_element_time_step), and a coarse level would hold
     that fading force over several fine steps."""
-    model = _model()
-    sim = Simulation(model, max_energy_error=None, subcycling=True)
-    sim.start()
-    sim.advance(2e-6)
-    state, elem_level, node_level = _levels(sim)
-    _, _, _, elem_dt, _, _, _ = sim._subcycle
+    model, state, elem_level, elem_dt, node_level = _after_first_steps()
     state[SUB_ZONE] = 0.0                             # no projectile zone: only the steps decide
-    args = (state, elem_level, elem_dt, node_level, model.alive, model.material, model.mat_params, model.conn,
-            model.x, model.node_slot_ptr, model.node_slots, np.zeros(0, np.int64), model.tie_slaves,
-            model.tie_masters, state[SUB_DT] / model.time_step_safety)
-    assign_levels(*args)
+    args = (model, state, elem_level, elem_dt, node_level, np.zeros(0, np.int64), state[SUB_DT] / model.time_step_safety)
+    _assign(*args)
     coarse = np.flatnonzero(elem_level == MAX_LEVEL)[:5]
     assert coarse.size == 5
     model.alive[coarse] = 0.5                         # failing (in place: args holds the same array)
-    assign_levels(*args)
+    _assign(*args)
     assert (elem_level[coarse] == 0).all()
     assert (node_level[model.conn[coarse]] == 0).all()
     assert (np.delete(elem_level, coarse) == MAX_LEVEL).any()          # the others keep theirs
@@ -107,19 +112,12 @@ def test_the_cycle_takes_a_shorter_step_where_that_lifts_the_cells_a_level():
     """Every cell's own step 3 % short of what level 1 needs at the stable step, one cell setting that
     step: the cycle steps at the largest candidate fraction that puts them all at level 1 (2^(-2/32) =
     0.958; solver/cycle_step.py), and the levels are assigned for that shorter step."""
-    model = _model()
-    sim = Simulation(model, max_energy_error=None, subcycling=True)
-    sim.start()
-    sim.advance(2e-6)
-    state, elem_level, node_level = _levels(sim)
-    _, _, _, elem_dt, _, _, _ = sim._subcycle
+    model, state, elem_level, elem_dt, node_level = _after_first_steps()
     state[SUB_ZONE] = 0.0
     reference = state[SUB_DT] / model.time_step_safety
     elem_dt[:] = 0.97 * LEVEL_MARGIN * 2.0 * reference
     elem_dt[0] = reference
-    fraction = assign_levels(state, elem_level, elem_dt, node_level, model.alive, model.material, model.mat_params,
-                             model.conn, model.x, model.node_slot_ptr, model.node_slots, np.zeros(0, np.int64),
-                             model.tie_slaves, model.tie_masters, reference)
+    fraction = _assign(model, state, elem_level, elem_dt, node_level, np.zeros(0, np.int64), reference)
     assert fraction == pytest.approx(2.0 ** (-2 / 32))
     assert elem_level[0] == 0 and (elem_level[1:] == 1).all()
     # with the stable step itself none of them could have left level 0
