@@ -16,10 +16,10 @@ and the cycle takes the candidate s = 2^(-j / STEP_CHOICES_PER_OCTAVE), j = 0 ..
 (the stable step down to half of it), that minimises it. Stability is not at stake: every candidate is at
 or below the stable step, and the levels are assigned for the step chosen.
 
-Measured (session 28, 7N6 preview, half model, 39 570 elements, 2 threads, alone): past 1 ms the stable
-step (0.45-0.50 us, set by stretched cells of the cavity wall) and the undeformed 1.87 mm cells' own steps
-(1.23 us) stood 2.4-2.7x apart, just under the 2 x 1.25 that level 1 needs, so 28 000-31 000 of the cells
-were updated at every step; with the choice 3 400-6 500 are, at 0.41 us.
+Measured (session 28, 7N6 preview, half model, 39 570 elements, levels counted every 0.1 ms): past 1 ms the
+stable step (0.40-0.50 us, set by stretched cells of the cavity wall) and the undeformed 1.87 mm cells' own
+steps (1.23 us) stood 2.4-3.0x apart, often just under the 2 x 1.25 that level 1 needs, so 13 500-31 200 of
+the ~36 000 live cells were updated at every step; with the choice 4 500-6 400 are, at 0.40-0.42 us.
 """
 
 import numpy as np

@@ -122,23 +122,6 @@ CHUNK = 2048
 _cheapest_step_fraction = numba.njit(cache=True)(cheapest_step_fraction)
 
 
-@numba.njit(cache=True)
-def _octave_bin(y, edges):
-    """Index i with edges[i] <= y < edges[i + 1] (edges ascending, y >= edges[0]; len(edges) - 1 at or
-    above the last)."""
-    lo = 0
-    hi = edges.shape[0] - 1
-    if y >= edges[hi]:
-        return hi
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if y >= edges[mid]:
-            lo = mid
-        else:
-            hi = mid
-    return lo
-
-
 @numba.njit(parallel=True, cache=True)
 def assign_levels(state, elem_level, elem_dt_stable, node_level, alive, material, mp, conn, x,
                   node_slot_ptr, node_slots, projectile_nodes, tie_slaves, tie_masters, dt_reference):
@@ -188,7 +171,8 @@ def assign_levels(state, elem_level, elem_dt_stable, node_level, alive, material
                             cap = 0
                             break
                     if cap > 0:
-                        histograms[c, _octave_bin(y, edges)] += 1
+                        # (bin i: edges[i] <= y < edges[i + 1]; the last: at or above the top edge)
+                        histograms[c, np.searchsorted(edges, y, side="right") - 1] += 1
             elem_level[e] = cap
         live_counts[c] = live
     fraction = 1.0
