@@ -511,24 +511,25 @@ class CaseRecorder:
         L = self.case.block_length
         label = self.case.projectile.info.name
         t = traj.time
+        scene = self.case.scene
         figures = {
-            "depth_vs_time": plots.plot_depth_vs_time(t, traj.depth, L, label),
-            "velocity_and_yaw": plots.plot_velocity_and_yaw(t, traj.speed, np.nan_to_num(traj.yaw_deg),
-                                                            exit_time_s=traj.exit_time if traj.exited else None),
-            "stressed_zone": plots.plot_stressed_zone(zone_t - traj.contact_time if np.isfinite(traj.contact_time) else zone_t,
-                                                      zone_max, zone_mid, 0.5 * L,
-                                                      self.case.scene.stressed_zone_threshold_mpa * 1e6, label),
+            "depth_vs_time": lambda: plots.plot_depth_vs_time(t, traj.depth, L, label),
+            "velocity_and_yaw": lambda: plots.plot_velocity_and_yaw(
+                t, traj.speed, np.nan_to_num(traj.yaw_deg), exit_time_s=traj.exit_time if traj.exited else None),
+            "stressed_zone": lambda: plots.plot_stressed_zone(
+                zone_t - traj.contact_time if np.isfinite(traj.contact_time) else zone_t, zone_max, zone_mid, 0.5 * L,
+                scene.stressed_zone_threshold_mpa * 1e6, label),
         }
         if len(depth_edges):
-            figures["energy_deposit"] = plots.plot_energy_deposit(depth_edges, dedx, label, L)
+            figures["energy_deposit"] = lambda: plots.plot_energy_deposit(depth_edges, dedx, label, L)
         if self.sections:
             chosen = self.sections if len(self.sections) <= 4 else [self.sections[i] for i in
                                                                    np.linspace(0, len(self.sections) - 1, 4).astype(int)]
-            figures["section_maps"] = plots.plot_section_maps(chosen, L, self.case.block_half_width,
-                                                              mirror_x=self.case.symmetry == "quarter", label=label)
-        for stem, fig in figures.items():
-            for path in plots.save_figure(fig, p / stem):
-                files.append({"name": f"plots/{path.name}", "role": "plot", "description": stem.replace("_", " ")})
+            figures["section_maps"] = lambda: plots.plot_section_maps(
+                chosen, L, self.case.block_half_width, mirror_x=self.case.symmetry == "quarter", label=label)
+        # the section maps, the dearest figure (about as dear as the other four), are drawn beside them
+        for path in plots.save_figures(figures, p, forked=("section_maps",)):
+            files.append({"name": f"plots/{path.name}", "role": "plot", "description": path.stem.replace("_", " ")})
         return files
 
 

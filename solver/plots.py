@@ -2,12 +2,15 @@
 
 Inputs are SI (s, m, m/s, Pa, J/m); every function converts to the units a reader expects on the axes:
 mm, ms, m/s, MPa, degrees, J/cm. Each figure has a plain-words title, labelled axes, gridlines and a
-legend where there is more than one line. Functions return the Figure; `save_figure` writes both files.
+legend where there is more than one line. Functions return the Figure; `save_figure` writes both files,
+`save_figures` several figures at once (one of them in a forked copy of the process).
 """
 from __future__ import annotations
 
+import multiprocessing
+import os
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Callable, Mapping, Sequence
 
 import matplotlib
 
@@ -38,6 +41,63 @@ def save_figure(fig: plt.Figure, stem: str | Path) -> list[Path]:
         fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
     return paths
+
+
+# How long the forked copy of save_figures may take for its figures before they are drawn here instead [s]
+FORKED_FIGURES_TIMEOUT_S = 120.0
+
+
+def _draw_and_save(makers: Mapping[str, Callable[[], plt.Figure]], folder: Path) -> None:
+    for stem, make in makers.items():
+        save_figure(make(), folder / stem)
+
+
+def save_figures(makers: Mapping[str, Callable[[], plt.Figure]], folder: str | Path,
+                 forked: Sequence[str] = ()) -> list[Path]:
+    """Make and save each figure (stem -> a function returning its Figure) into `folder` (save_figure:
+    PNG and SVG); returns the paths in the order of `makers`.
+
+    The figures named in `forked` are made and saved by a forked copy of this process while this one
+    does the others. Drawing is single-threaded Python, and a finished case's figures cost a
+    preview run a noticeable share of its time: 4.3-4.6 s of the 7N6 `preview`'s 37 s, 1.5-2.3 s of
+    them its section maps (session 29, cProfile). The copy is forked, not spawned: it has matplotlib
+    loaded and the data in memory (a spawned one would first import them, ~1.5 s of CPU), and it
+    leaves with os._exit (multiprocessing), so nothing of this process is closed or flushed twice.
+    It draws nothing but the figures, so the solver's OpenMP threads, which a fork does not copy, are
+    never needed there. Where fork is missing, or the copy fails or outlasts FORKED_FIGURES_TIMEOUT_S,
+    its figures are drawn here after the others: the files are the same either way."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    in_child = {stem: makers[stem] for stem in forked if stem in makers}
+    child = None
+    if in_child and "fork" in multiprocessing.get_all_start_methods() and hasattr(os, "fork"):
+        child = multiprocessing.get_context("fork").Process(target=_draw_and_save, args=(in_child, folder),
+                                                            name="woundsim-figures", daemon=False)
+        try:
+            child.start()
+        except (OSError, AssertionError):      # (AssertionError: this process is a daemon, which may not fork)
+            child = None
+    if child is None:
+        in_child = {}
+    paths: dict[str, list[Path]] = {}
+    try:
+        for stem, make in makers.items():
+            if stem not in in_child:
+                paths[stem] = save_figure(make(), folder / stem)
+    finally:
+        if child is not None:
+            child.join(FORKED_FIGURES_TIMEOUT_S)
+            if child.is_alive():
+                child.kill()
+                child.join()
+    if child is not None:
+        for stem, make in in_child.items():
+            files = [(folder / stem).with_suffix(suffix) for suffix in (".png", ".svg")]
+            if child.exitcode == 0 and all(f.is_file() and f.stat().st_size > 0 for f in files):
+                paths[stem] = files
+            else:
+                paths[stem] = save_figure(make(), folder / stem)
+    return [path for stem in makers for path in paths[stem]]
 
 
 def _axes(title: str, xlabel: str, ylabel: str, figsize=FIGSIZE):

@@ -82,7 +82,8 @@ def accuracy_cautions(preset: str, tumbled: bool, before_the_run: bool = False) 
     elif tumbled:
         cautions.append({"code": "tumble_not_mesh_converged", "message": (
             f"{tumble} Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at 216.7 m/s "
-            "at standard (neck 124.3 mm) and at 376.2 m/s at fine (neck 181.1 mm, both 2026-12-24): the coarser "
-            "mesh drags the bullet more before it turns, so it turns earlier."
+            "at standard (neck 124.3 mm; 209.6 m/s and 122.0 mm for an impact speed 1e-4 higher), at 345.9 m/s "
+            "with cells of d/10 (neck 162.7 mm) and at 376.2 m/s at fine (neck 181.1 mm; all 2026-12-24/25): on a "
+            "coarser mesh its yaw grows faster, so it turns earlier and loses more speed in the gel."
         )})
     return cautions

@@ -25,7 +25,7 @@ def kernel_sources(solver_dir: Path) -> list[Path]:
     """The source files the kernels compile from (inlined callees included)."""
     return sorted([*(solver_dir / "kernels").glob("*.py"), *(solver_dir / "materials").glob("*.py"),
                    *(solver_dir / "contact").glob("*.py"), *(solver_dir / "rigid").glob("*.py"),
-                   solver_dir / "erosion.py", solver_dir / "analysis" / "penetration.py",
+                   solver_dir / "erosion.py", solver_dir / "cycle_step.py", solver_dir / "analysis" / "penetration.py",
                    solver_dir / "analysis" / "stressed_zone.py"])
 
 

@@ -110,3 +110,34 @@ def test_cache_folder_follows_the_sources_their_folder_and_their_times(tmp_path)
     assert source_hash(copy) != first
     os.utime(rewritten, ns=(stat.st_atime_ns, stat.st_mtime_ns))
     assert source_hash(copy) == first
+
+
+# solver modules the kernel sources import that contribute nothing compiled: their values are packed into
+# arrays at run time (materials' parameters, the hex's face table for the contact's face list); and the
+# warm-up, which imports the cases it runs (solver.run, solver.bench, ...) to compile the kernels
+NOT_COMPILED_FROM = {"solver.reference.materials", "solver.mesh.hexmesh", "solver.kernels.warmup"}
+
+
+def test_every_solver_module_the_kernels_import_is_in_the_cache_hash():
+    """The cache folder's hash must cover every file a kernel compiles from: numba keys a cached kernel on
+    its own file only, so a jitted callee from a file left out of the hash (solver/cycle_step.py, which
+    subcycle.py compiles, was, sessions 28-29) could change while the cached callers kept its old code."""
+    import ast
+
+    from solver.kernels import SOLVER_DIR, kernel_sources
+    sources = {path.resolve() for path in kernel_sources(SOLVER_DIR)}
+    missing = set()
+    for path in sources:
+        if path == (SOLVER_DIR / "kernels" / "warmup.py").resolve():
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([node.module] if isinstance(node, ast.ImportFrom) and node.module else
+                     [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+            for name in names:
+                if not name.startswith("solver.") or name in NOT_COMPILED_FROM:
+                    continue
+                module = SOLVER_DIR.parent.joinpath(*name.split("."))
+                file = module.with_suffix(".py") if module.with_suffix(".py").exists() else module / "__init__.py"
+                if file.resolve() not in sources:
+                    missing.add(name)
+    assert not missing, f"kernel sources import {sorted(missing)}, which the cache hash leaves out"

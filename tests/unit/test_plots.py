@@ -79,3 +79,50 @@ def test_section_maps(tmp_path):
     assert "MPa" in fig.axes[-1].get_ylabel()
     assert fig.axes[0].get_aspect() == 1.0
     check_saved(plots.save_figure(fig, tmp_path / "section"))
+
+
+def test_save_figures_draws_the_forked_ones_in_a_copy_of_the_process(tmp_path, case):
+    """save_figures: the figures named `forked` are made in a forked copy (another pid) while this
+    process makes the others; every file comes back in the makers' order, PNG and SVG, and the files are
+    those save_figure writes (same PNG bytes)."""
+    import os
+    t, depth, speed, yaw, d_max, d_mid = case
+    made_in = tmp_path / "pids"
+    made_in.mkdir()
+
+    def maker(stem, make):
+        def wrapped():
+            (made_in / stem).write_text(str(os.getpid()))
+            return make()
+        return wrapped
+
+    makers = {"depth": maker("depth", lambda: plots.plot_depth_vs_time(t, depth, block_length_m=L)),
+              "sections": maker("sections", lambda: plots.plot_section_maps(section_snapshots(), L, 0.04)),
+              "speed": maker("speed", lambda: plots.plot_velocity_and_yaw(t, speed, yaw))}
+    paths = plots.save_figures(makers, tmp_path / "figures", forked=("sections",))
+    assert [p.name for p in paths] == ["depth.png", "depth.svg", "sections.png", "sections.svg",
+                                       "speed.png", "speed.svg"]
+    assert all(p.stat().st_size > 1000 for p in paths)
+    pids = {stem: int((made_in / stem).read_text()) for stem in makers}
+    assert pids["depth"] == pids["speed"] == os.getpid()
+    assert pids["sections"] != os.getpid()
+    serial = plots.save_figure(plots.plot_section_maps(section_snapshots(), L, 0.04), tmp_path / "serial")
+    assert serial[0].read_bytes() == (tmp_path / "figures" / "sections.png").read_bytes()
+
+
+def test_save_figures_draws_here_what_the_copy_failed_to_draw(tmp_path, case):
+    """A forked figure whose copy fails (here: its maker raises in any process but this one) is drawn by
+    this process after the others, so the case still gets every file."""
+    import os
+    t, depth, speed, yaw, d_max, d_mid = case
+    parent = os.getpid()
+
+    def fails_in_a_copy():
+        if os.getpid() != parent:
+            raise RuntimeError("the copy cannot draw")
+        return plots.plot_depth_vs_time(t, depth, block_length_m=L)
+
+    paths = plots.save_figures({"speed": lambda: plots.plot_velocity_and_yaw(t, speed, yaw),
+                                "depth": fails_in_a_copy}, tmp_path, forked=("depth",))
+    assert [p.name for p in paths] == ["speed.png", "speed.svg", "depth.png", "depth.svg"]
+    assert all(p.stat().st_size > 1000 for p in paths)
