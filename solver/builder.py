@@ -146,6 +146,9 @@ def build_case(scene: Scene) -> CaseModel:
                                        1 + pmesh.element_region.astype(np.int32)])
     model = build_model(nodes, elements, element_material, materials, strain_rate=effects.strain_rate,
                         thermal_softening=effects.thermal_softening)
+    # the preset's time-step safety factor (until session 29 the model kept its default 0.9 whatever the
+    # preset: `reference` asks for 0.8, and the cost estimate already counted its steps at 0.8)
+    model.time_step_safety = preset.time_step_safety
     if gel_mesh.ties is not None:         # gel nodes come first: mesh node ids are model node ids
         model.tie_hanging_nodes(gel_mesh.ties.slaves, gel_mesh.ties.masters, gel_mesh.ties.weights)
     is_projectile_element = model.material > 0

@@ -121,3 +121,14 @@ def test_the_wall_time_prediction_counts_only_the_subcycled_updates(effects):
     assert plain["presets"]["preview"]["element_update_share"] == 1.0
     # the wall-time prediction counts only the updates done
     assert predicted["predicted_wall_s"] < plain["presets"]["preview"]["predicted_wall_s"]
+
+
+@pytest.mark.parametrize("preset", ["preview", "reference"])
+def test_the_model_steps_at_the_safety_factor_of_its_preset(preset):
+    """The estimate counts a preset's steps at its time-step safety factor, so the model must step at it
+    too (until session 29 every model kept its default 0.9: `reference` asks for 0.8)."""
+    from solver.builder import build_case
+    from solver.presets import PRESETS
+    scene = parse_scene({"projectile": "bb-4.5", "impact_velocity_m_s": 179.8, "preset": preset,
+                         "block": {"length_mm": 20, "width_mm": 12, "height_mm": 12}})
+    assert build_case(scene).model.time_step_safety == PRESETS[preset].time_step_safety
