@@ -8,7 +8,6 @@ legend where there is more than one line. Functions return the Figure; `save_fig
 from __future__ import annotations
 
 import multiprocessing
-import os
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
@@ -70,7 +69,7 @@ def save_figures(makers: Mapping[str, Callable[[], plt.Figure]], folder: str | P
     folder.mkdir(parents=True, exist_ok=True)
     in_child = {stem: makers[stem] for stem in forked if stem in makers}
     child = None
-    if in_child and "fork" in multiprocessing.get_all_start_methods() and hasattr(os, "fork"):
+    if in_child and "fork" in multiprocessing.get_all_start_methods():
         child = multiprocessing.get_context("fork").Process(target=_draw_and_save, args=(in_child, folder),
                                                             name="woundsim-figures", daemon=False)
         try:

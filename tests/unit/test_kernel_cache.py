@@ -113,9 +113,10 @@ def test_cache_folder_follows_the_sources_their_folder_and_their_times(tmp_path)
 
 
 # solver modules the kernel sources import that contribute nothing compiled: their values are packed into
-# arrays at run time (materials' parameters, the hex's face table for the contact's face list); and the
-# warm-up, which imports the cases it runs (solver.run, solver.bench, ...) to compile the kernels
-NOT_COMPILED_FROM = {"solver.reference.materials", "solver.mesh.hexmesh", "solver.kernels.warmup"}
+# arrays at run time (materials' parameters, the hex's face table for the contact's face list). The warm-up
+# (kernels/warmup.py) is not scanned: it imports the cases it runs (solver.run, solver.bench, ...) to compile
+# the kernels
+NOT_COMPILED_FROM = {"solver.reference.materials", "solver.mesh.hexmesh"}
 
 
 def test_every_solver_module_the_kernels_import_is_in_the_cache_hash():
