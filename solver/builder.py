@@ -49,6 +49,11 @@ class ContactSet:
     # slack of the candidate list of target faces around the near box, in projectile radii
     # (solver/contact/step.py: rebuilt when the motion since its build could use it up)
     search_slack_radii: float = 1.0
+    # a projectile node pressing into a gel face is pushed along the (rigid) projectile's surface
+    # normal instead of the face's (solver/contact/pairs.align_with_projectile_normals). Off: every
+    # recorded result was made without it, and the 7N6's tumble at `standard` comes from the
+    # tangential part it removes (README "What accuracy costs", session 30; `woundsim study moment`)
+    projectile_normal: bool = False
 
 
 @dataclass

@@ -69,6 +69,17 @@ def add_solver_commands(sub: argparse._SubParsersAction) -> None:
                    help="relative nudge of the impact velocity between repeats (default 1e-4)")
     a.add_argument("--json", action="store_true")
     a.set_defaults(func=_study_accuracy)
+    a = study_sub.add_parser("moment", help="the gel's overturning moment, lateral force and drag on a rigid "
+                                            "projectile held at a fixed yaw and speed")
+    a.add_argument("scene")
+    a.add_argument("--yaw-deg", type=float, default=None, help="yaw to hold (default: the scene's)")
+    a.add_argument("--preset", default=None, help="accuracy preset (default: the scene's)")
+    a.add_argument("--window-mm", default="20,50", help="nose depths to sample, START,END in mm (default 20,50)")
+    a.add_argument("--projectile-normal", action="store_true",
+                   help="push projectile nodes along the projectile's surface normal, not the gel face's")
+    a.add_argument("--threads", type=int, default=None)
+    a.add_argument("--json", action="store_true")
+    a.set_defaults(func=_study_moment)
 
     p = sub.add_parser("bullets", help="list the projectile library with masses")
     p.add_argument("--json", action="store_true")
@@ -264,6 +275,37 @@ def _compare(args) -> int:
                    else f"stops at {h.get('depth_of_penetration_mm')} mm")
         print(f"  {name:24s} {outcome}; max stressed zone {h.get('max_stressed_zone_diameter_mm')} mm")
     print(f"comparison plots: {', '.join(str(p) for p in written)}")
+    return 0
+
+
+def _study_moment(args) -> int:
+    from solver.errors import CaseError
+    from solver.moment_study import format_result, moment_study
+    from solver.presets import PRESETS
+    from solver.scene import SceneError, load_scene
+    try:
+        window = tuple(float(v) for v in args.window_mm.split(","))
+        if len(window) != 2:
+            raise ValueError
+    except ValueError:
+        print(f"--window-mm must be START,END in mm (got {args.window_mm!r})", file=sys.stderr)
+        return 2
+    if args.preset is not None and args.preset not in PRESETS:
+        print(f"unknown preset {args.preset}; known: {', '.join(PRESETS)}", file=sys.stderr)
+        return 2
+    try:
+        scene = load_scene(args.scene)
+        update = {"spin": False}
+        if args.yaw_deg is not None:
+            update["yaw_deg"] = args.yaw_deg
+        if args.preset is not None:
+            update["preset"] = args.preset
+        scene = scene.model_validate({**scene.model_dump(), **update})
+        result = moment_study(scene, window, projectile_normal=args.projectile_normal, threads=args.threads)
+    except (SceneError, OSError, ValueError, CaseError) as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    print(json.dumps(result, indent=2) if args.json else format_result(result))
     return 0
 
 

@@ -84,6 +84,9 @@ def accuracy_cautions(preset: str, tumbled: bool, before_the_run: bool = False) 
             f"{tumble} Its exit velocity and neck are not mesh-converged: the 7N6 at 918 m/s exits at 216.7 m/s "
             "at standard (neck 124.3 mm; 209.6 m/s and 122.0 mm for an impact speed 1e-4 higher), at 345.9 m/s "
             "with cells of d/10 (neck 162.7 mm) and at 376.2 m/s at fine (neck 181.1 mm; all 2026-12-24/25): on a "
-            "coarser mesh its yaw grows faster, so it turns earlier and loses more speed in the gel."
+            "coarser mesh its yaw grows faster, so it turns earlier and loses more speed in the gel. Most of that faster "
+            "growth is a contact artefact at the bullet's 1 mm flat tip, a sideways push from the tilted faces of the "
+            "coarse gel cells (2026-12-25, `woundsim study moment`): the turn at standard, and its closeness to "
+            "gelatin shots, is not a resolved prediction."
         )})
     return cautions

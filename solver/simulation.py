@@ -17,7 +17,9 @@ from typing import Callable
 import numpy as np
 
 from solver.errors import Cancelled, CaseError
-from solver.kernels.cycle import (CONTACT_DT, KINETIC_NOW, MAX_PENETRATION, N_WORK, STATUS_CONTACT_OVERFLOW,
+from solver.kernels.cycle import (C_FRICTION, C_INITIAL_STEP_LIMIT, C_MARGIN, C_MIN_SIZE, C_PROJECTILE_NORMAL,
+                                  C_RADIUS, C_RIGID, C_SEARCH_SLACK, C_STEP_FRACTION, CONTACT_DT, KINETIC_NOW,
+                                  MAX_PENETRATION, N_CONTACT_PARAMS, N_WORK, STATUS_CONTACT_OVERFLOW,
                                   STATUS_DT_COLLAPSE, STATUS_NONFINITE, STATUS_OK, WORK_CONTACT, WORK_EXTERNAL,
                                   WORK_WALL, energy_sums, run_cycles)
 from solver.erosion import shed_eroded_mass
@@ -60,7 +62,7 @@ def _contact_arguments(model: Model, contact):
     model has no contact (the loop is compiled once for both)."""
     i32 = lambda n=0: np.zeros(n, np.int32)       # noqa: E731
     i64 = lambda n=0: np.zeros(n, np.int64)       # noqa: E731
-    params = np.zeros(8)
+    params = np.zeros(N_CONTACT_PARAMS)
     if contact is None:
         empty_grid = (np.zeros(3), 1.0, np.ones(3, np.int64), np.zeros(2, np.int64), i64())
         arrays = (np.zeros((0, 12), np.int32), i32(), i32(), *empty_grid, *empty_grid, i64(), i64(),
@@ -84,8 +86,6 @@ def _contact_arguments(model: Model, contact):
               np.zeros(faces.n_faces, np.int64), new_search_state(),
               # predicted positions and sweep displacements of the kinematic contact (rigid projectile)
               np.zeros((model.n_nodes, 3)), np.zeros((model.n_nodes, 3)))
-    from solver.kernels.cycle import (C_FRICTION, C_MARGIN, C_MIN_SIZE, C_RADIUS, C_RIGID, C_SEARCH_SLACK,
-                                      C_STEP_FRACTION)
     params[C_MARGIN] = contact.margin
     params[C_SEARCH_SLACK] = contact.search_slack_radii * contact.projectile_radius
     params[C_FRICTION] = contact.friction
@@ -93,8 +93,9 @@ def _contact_arguments(model: Model, contact):
     params[C_MIN_SIZE] = contact.min_target_size
     params[C_RADIUS] = contact.projectile_radius
     params[C_RIGID] = 1.0 if bool((faces.owner[contact.projectile_faces] == -2).all()) else 0.0
+    params[C_PROJECTILE_NORMAL] = 1.0 if contact.projectile_normal else 0.0
     vmax = float(np.abs(model.v[contact.projectile_nodes]).max()) if len(contact.projectile_nodes) else 0.0
-    params[7] = contact.step_fraction * contact.min_target_size / vmax if vmax > 0 else 1e300
+    params[C_INITIAL_STEP_LIMIT] = contact.step_fraction * contact.min_target_size / vmax if vmax > 0 else 1e300
     return arrays, params, 0
 
 
@@ -139,7 +140,7 @@ class Simulation:
         self.dt_element = -1
         self.eroded_count = 0
         self.work_totals = np.zeros(N_WORK)
-        self.work_totals[CONTACT_DT] = self._contact_args[1][7] if contact is not None else 1e300
+        self.work_totals[CONTACT_DT] = self._contact_args[1][C_INITIAL_STEP_LIMIT] if contact is not None else 1e300
         self._contact_count = np.zeros(1, np.int64)
         self._contact_stats = np.zeros(4)
         self.chunk_dt = np.zeros(math.ceil(m.n_elements / CHUNK))

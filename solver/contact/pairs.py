@@ -277,6 +277,55 @@ def collect_pairs(x, mass, face_nodes, face_sign, masters, n_masters, slaves, n_
     return n_pairs
 
 
+PROJECTILE_NORMAL_MIN_COSINE = 0.5   # a pair whose face normal is further than 60 deg off the body's keeps it
+
+
+@numba.njit(cache=True)
+def align_with_projectile_normals(pairs, n_pairs, x, face_nodes, projectile_faces, normals):
+    """Turn the projectile-node pairs pairs[:n_pairs] (a projectile node against a gel face) to
+    push along the projectile's own outward surface normal at the node, instead of the gel face's
+    normal (ContactSet.projectile_normal; on a rigid body only, whose faces all stay active).
+
+    Why: the interface is frictionless, so the traction on the body is normal to the body's
+    surface. A coarse gel face that a projectile node presses into is tilted by the crater the
+    node itself dug, and its normal gives the pair a tangential part that is a mesh artefact.
+    On the 7N6's 1 mm meplat held at 3 deg yaw (`woundsim study moment`) the lateral force was
+    -295 N against an axial 1 791 N at `standard` (8 gel cells per diameter) and -24 N at `fine`,
+    where a normal push on the tilted meplat gives -0.052 x the axial load (-124 N with this
+    option at `standard`): it is what turns the 7N6 at `standard` (README, session 30). The node normal is the sum of its faces' area vectors in
+    the configuration x (the predicted one). The pair's depth is measured along the face normal;
+    along the body's normal the same closure takes depth / cos(angle between them), and a pair
+    more than 60 deg off (PROJECTILE_NORMAL_MIN_COSINE: a node on an edge pressing into the side
+    of a face) keeps the face's normal. normals (n_nodes, 3) is zero scratch, left zero."""
+    for i in range(projectile_faces.shape[0]):
+        f = projectile_faces[i]
+        n0 = face_nodes[f, 0]; n1 = face_nodes[f, 1]; n2 = face_nodes[f, 2]; n3 = face_nodes[f, 3]
+        d1x = x[n2, 0] - x[n0, 0]; d1y = x[n2, 1] - x[n0, 1]; d1z = x[n2, 2] - x[n0, 2]
+        d2x = x[n3, 0] - x[n1, 0]; d2y = x[n3, 1] - x[n1, 1]; d2z = x[n3, 2] - x[n1, 2]
+        ax = d1y * d2z - d1z * d2y; ay = d1z * d2x - d1x * d2z; az = d1x * d2y - d1y * d2x
+        for m in range(4):
+            a = face_nodes[f, m]
+            normals[a, 0] += ax; normals[a, 1] += ay; normals[a, 2] += az
+    for i in range(n_pairs):
+        row = pairs[i]
+        s = int(row[0])
+        bx = normals[s, 0]; by = normals[s, 1]; bz = normals[s, 2]
+        norm = np.sqrt(bx * bx + by * by + bz * bz)
+        if norm == 0.0:
+            continue
+        # the push on the node is into the body: against its outward normal
+        bx = -bx / norm; by = -by / norm; bz = -bz / norm
+        cosine = bx * row[7] + by * row[8] + bz * row[9]
+        if cosine > PROJECTILE_NORMAL_MIN_COSINE:
+            row[6] = row[6] / cosine
+            row[7] = bx; row[8] = by; row[9] = bz
+    for i in range(projectile_faces.shape[0]):
+        f = projectile_faces[i]
+        for m in range(4):
+            a = face_nodes[f, m]
+            normals[a, 0] = 0.0; normals[a, 1] = 0.0; normals[a, 2] = 0.0
+
+
 N_PAIR_COLUMNS = 18   # slave, face, w0..w3, depth, nx, ny, nz, m_eff, size, master rigid (then the
                       # compliance), offset, force, relaxation, pending force change, force cap (kinematic.py)
 

@@ -8,7 +8,8 @@ import numpy as np
 from solver.contact.grid import cell_range
 from solver.contact.kinematic import predict_node, solve_pairs
 from solver.erosion import ALIVE, FIRST_RAMP, corner_inverted
-from solver.contact.pairs import _face_geometry, collect_pairs, face_is_active, target_face_sign
+from solver.contact.pairs import (_face_geometry, align_with_projectile_normals, collect_pairs, face_is_active,
+                                  target_face_sign)
 from solver.kernels.point_in_hex import depth_in_element
 
 # stats slots
@@ -188,7 +189,7 @@ def _take_master(f, sign, slot, masters, signs, face_nodes, x, v, mass, constrai
 def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_owner, face_other,
                  target_face_origin, target_face_cell, target_face_dims, target_face_ptr, target_face_ids,
                  target_node_origin, target_node_cell, target_node_dims, target_node_ptr, target_node_ids,
-                 projectile_faces, projectile_nodes, projectile_rigid, projectile_radius,
+                 projectile_faces, projectile_nodes, projectile_rigid, projectile_normal, projectile_radius,
                  margin, search_slack, friction, dt, step_fraction, min_target_size,
                  f_ext, touched, touched_flag, n_touched_prev, v_old,
                  masters, signs, slaves, grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, stats,
@@ -286,6 +287,9 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
     if n_pairs < 0:
         stats[STAT_TOO_MANY] = max(stats[STAT_TOO_MANY], OVERFLOW_PROJECTILE_PAIRS)
         n_pairs = 0
+    if projectile_normal and projectile_rigid and n_pairs > 0:
+        # (ContactSet.projectile_normal) the sweeps' scratch is zero outside solve_pairs
+        align_with_projectile_normals(pairs, n_pairs, xp, face_nodes, projectile_faces, disp)
     # target nodes near the projectile
     n_slaves = 0
     i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, target_node_origin, target_node_cell, target_node_dims)

@@ -25,6 +25,9 @@ WORK_EXTERNAL, WORK_WALL, KINETIC_NOW, WORK_CONTACT, CONTACT_DT, MAX_PENETRATION
 N_WORK = 6
 # contact_params slots
 C_MARGIN, C_SEARCH_SLACK, C_FRICTION, C_STEP_FRACTION, C_MIN_SIZE, C_RADIUS, C_RIGID = 0, 1, 2, 3, 4, 5, 6
+C_INITIAL_STEP_LIMIT = 7         # the contact's time-step limit before its first pass (simulation.py)
+C_PROJECTILE_NORMAL = 8          # ContactSet.projectile_normal (solver/contact/pairs.align_with_projectile_normals)
+N_CONTACT_PARAMS = 9
 
 STATUS_OK = 0
 STATUS_DT_COLLAPSE = 1
@@ -130,7 +133,8 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
             n_touched, dt_limit = contact_step(
                 x, v, contact_mass, alive, node_slot_ptr, node_slots, face_nodes, face_owner, face_other,
                 tf_origin, tf_cell, tf_dims, tf_ptr, tf_ids, tn_origin, tn_cell, tn_dims, tn_ptr, tn_ids,
-                projectile_faces, projectile_nodes, contact_params[C_RIGID] > 0.0, contact_params[C_RADIUS],
+                projectile_faces, projectile_nodes, contact_params[C_RIGID] > 0.0,
+                contact_params[C_PROJECTILE_NORMAL] > 0.0, contact_params[C_RADIUS],
                 contact_params[C_MARGIN], contact_params[C_SEARCH_SLACK], contact_params[C_FRICTION], dt_new,
                 contact_params[C_STEP_FRACTION], contact_params[C_MIN_SIZE],
                 external_force, touched, touched_flag, contact_count[0], v_old,
