@@ -10,6 +10,12 @@ gel):
     .venv/bin/python scripts/preset_experiment.py examples/bb_calibration.yaml /tmp/bb --preset standard \\
         --elements-per-diameter 8 --fine-radius-diameters 1 --growth 1.3 --max-element-mm 8 \\
         --gel-shear-mpa 2.55 --gel-yield-mpa 0.8 --threads 2
+
+With --moment-window-mm it runs `woundsim study moment` (solver/moment_study.py) on the changed scene instead
+of the case; session 30's held-yaw figures with a sharper 7N6 nose, for instance:
+
+    .venv/bin/python scripts/preset_experiment.py /work/short.yaml /tmp/m --preset fine --meplat-radius-mm 0.2 \
+        --projectile-normal --moment-window-mm 20,50 --threads 1
 """
 from __future__ import annotations
 
@@ -43,7 +49,14 @@ def main(argv=None) -> int:
                     help="cells per radius of the projectile's own mesh (a rigid one's facets too)")
     ap.add_argument("--gel-yield-mpa", type=float, help="flow stress of the default gel [MPa]")
     ap.add_argument("--gel-shear-mpa", type=float, help="shear modulus of the default gel [MPa]")
+    ap.add_argument("--gel-erosion-strain", help="plastic strain at which the default gel erodes, or 'none'")
     ap.add_argument("--impact-velocity", type=float, help="impact velocity [m/s] instead of the scene's")
+    ap.add_argument("--meplat-radius-mm", type=float,
+                    help="radius of the 7N6's flat nose tip [mm] (solver/projectiles/library.py, 0.5 as built)")
+    ap.add_argument("--projectile-normal", action="store_true",
+                    help="push a rigid projectile's nodes along its own surface normal (ContactSet.projectile_normal)")
+    ap.add_argument("--moment-window-mm", help="START,END: run `study moment` over these nose depths instead")
+    ap.add_argument("--moment-yaw-deg", type=float, help="yaw held by the moment study (default: the scene's)")
     ap.add_argument("--threads", type=int, default=2)
     a = ap.parse_args(argv)
 
@@ -63,7 +76,21 @@ def main(argv=None) -> int:
         gel = gel.with_(strength=dataclasses.replace(gel.strength, yield_stress=a.gel_yield_mpa * 1e6))
     if a.gel_shear_mpa is not None:
         gel = gel.with_(shear_modulus=a.gel_shear_mpa * 1e6)
+    if a.gel_erosion_strain is not None:
+        gel = gel.with_(erosion_plastic_strain=None if a.gel_erosion_strain == "none" else float(a.gel_erosion_strain))
     materials.GELATIN_PRESETS["10pct-4C"] = gel      # builder.py reads the gel from this table
+    if a.meplat_radius_mm is not None:
+        from solver.projectiles import library
+        library.N6_MEPLAT_RADIUS = a.meplat_radius_mm * 1e-3     # body_7n6 reads it when the bullet is built
+    if a.projectile_normal:
+        from solver import builder
+        build_case = builder.build_case
+
+        def build_with_projectile_normal(scene):
+            case = build_case(scene)
+            case.contact.projectile_normal = True
+            return case
+        builder.build_case = build_with_projectile_normal   # run_case and moment_study import it when called
 
     with open(a.scene) as f:
         scene_dict = yaml.safe_load(f)
@@ -72,7 +99,19 @@ def main(argv=None) -> int:
         scene_dict["impact_velocity_m_s"] = a.impact_velocity
     scene = Scene(**scene_dict)
     print("preset:", presets.PRESETS[a.preset])
-    print(f"gel: G {gel.shear_modulus / 1e6:g} MPa, flow stress {gel.strength.yield_stress / 1e6:g} MPa")
+    print(f"gel: G {gel.shear_modulus / 1e6:g} MPa, flow stress {gel.strength.yield_stress / 1e6:g} MPa, "
+          f"erosion strain {gel.erosion_plastic_strain}")
+
+    if a.moment_window_mm is not None:
+        from solver.moment_study import format_result, moment_study
+        if a.moment_yaw_deg is not None:
+            scene = Scene(**{**scene.model_dump(), "yaw_deg": a.moment_yaw_deg})
+        start, end = (float(v) for v in a.moment_window_mm.split(","))
+        result = moment_study(scene, (start, end), projectile_normal=a.projectile_normal, threads=a.threads)
+        print(format_result(result))
+        Path(a.out).mkdir(parents=True, exist_ok=True)
+        (Path(a.out) / "moment_study.json").write_text(json.dumps(result, indent=1))
+        return 0
 
     from solver.run import run_case
     summary = run_case(scene, a.out, threads=a.threads)

@@ -102,7 +102,7 @@ def moment_study(scene: Scene, window_mm: tuple[float, float] = (20.0, 50.0), *,
         momentum = state[12:15].copy()
         angular = state[15:18].copy()
         t_before = sim.time
-        sim._cycles(1, math.inf)
+        sim.advance(math.inf, max_steps=1)       # one cycle (several steps when subcycled)
         dt = sim.time - t_before
         nose_depth = float((model.x[nodes] @ flight).max())
         if lo_mm * 1e-3 <= nose_depth <= hi_mm * 1e-3:

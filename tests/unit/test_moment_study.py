@@ -59,7 +59,7 @@ def _meplat_interior_forces(projectile_normal: bool) -> list[tuple[float, float]
     sim.start()
     out = []
     while sim.time < 10e-6:
-        sim._cycles(1, math.inf)
+        sim.advance(math.inf, max_steps=1)       # one cycle (several steps when subcycled)
         f = model.external_force[meplat].sum(axis=0)
         axial = f @ axis
         if abs(axial) > 1.0:
@@ -114,3 +114,26 @@ def test_the_cli_reports_a_bad_window_without_a_traceback(capsys, tmp_path):
     assert "--window-mm must be START,END" in capsys.readouterr().err
     assert main(["study", "moment", str(scene), "--window-mm", "5,40"]) == 2
     assert "inside the block" in capsys.readouterr().err
+
+
+def test_the_experiment_script_runs_the_study_on_a_changed_scene(tmp_path):
+    """scripts/preset_experiment.py --moment-window-mm: the study on a scene with the 7N6's meplat, the gel
+    and the contact normal changed in that process only (a subprocess here, so nothing leaks)."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    scene = tmp_path / "s.yaml"
+    scene.write_text("projectile: 7n6\nimpact_velocity_m_s: 918\nyaw_deg: 3\nspin: false\n"
+                     "block: {length_mm: 30, width_mm: 20, height_mm: 20}\n")
+    out = tmp_path / "out"
+    done = subprocess.run([sys.executable, str(root / "scripts" / "preset_experiment.py"), str(scene), str(out),
+                           "--preset", "preview", "--meplat-radius-mm", "0.3", "--projectile-normal",
+                           "--gel-erosion-strain", "none", "--moment-window-mm", "5,15", "--threads", "1"],
+                          capture_output=True, text=True, timeout=600, cwd=root)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "erosion strain None" in done.stdout and "contact normal: projectile" in done.stdout
+    result = json.loads((out / "moment_study.json").read_text())
+    assert result["projectile_normal"] is True and result["preset"] == "preview" and result["samples"] > 5
+    assert math.isfinite(result["overturning_moment_N_m"]) and result["drag_N"] > 0.0
