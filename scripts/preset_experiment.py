@@ -14,8 +14,8 @@ gel):
 With --moment-window-mm it runs `woundsim study moment` (solver/moment_study.py) on the changed scene instead
 of the case; session 30's held-yaw figures with a sharper 7N6 nose, for instance:
 
-    .venv/bin/python scripts/preset_experiment.py /work/short.yaml /tmp/m --preset fine --meplat-radius-mm 0.2 \
-        --projectile-normal --moment-window-mm 20,50 --threads 1
+    .venv/bin/python scripts/preset_experiment.py examples/7n6_held_yaw.yaml /tmp/m --preset fine \\
+        --meplat-radius-mm 0.2 --projectile-normal --moment-window-mm 20,50 --threads 1
 """
 from __future__ import annotations
 

@@ -31,6 +31,7 @@ import time as wallclock
 import numpy as np
 
 from solver.errors import CaseError
+from solver.rigid.body import ANG, MASS, OMEGA, POS, ROT, VEL
 from solver.scene import Scene
 
 BIN_MM = 0.5                    # bins of the load's distribution along the body, from the nose
@@ -72,22 +73,22 @@ def moment_study(scene: Scene, window_mm: tuple[float, float] = (20.0, 50.0), *,
         lateral = np.array([math.cos(phi), math.sin(phi), 0.0])
     lateral /= np.linalg.norm(lateral)
     yaw_axis = np.cross(flight, lateral)
-    velocity0 = state[12:15].copy()
-    rotation0 = state[3:12].copy()
-    mass = state[18]
+    velocity0 = state[VEL:VEL + 3].copy()
+    rotation0 = state[ROT:ROT + 9].copy()
+    mass = state[MASS]
 
     def hold():
-        state[12:15] = velocity0
-        state[15:18] = 0.0
-        state[22:25] = 0.0
-        state[3:12] = rotation0
+        state[VEL:VEL + 3] = velocity0
+        state[ANG:ANG + 3] = 0.0
+        state[OMEGA:OMEGA + 3] = 0.0
+        state[ROT:ROT + 9] = rotation0
         model.v[nodes] = velocity0
 
     sim = Simulation(model, contact=case.contact, rigid=rigid, max_energy_error=None,
                      subcycling=case.effects.time_subcycling)
     sim.start()
     hold()
-    offsets = (model.x[nodes] - state[0:3]) @ axis       # along the body from its centre of mass
+    offsets = (model.x[nodes] - state[POS:POS + 3]) @ axis       # along the body from its centre of mass
     nose = float(offsets.max())
     bins = (np.floor((nose - offsets) / (BIN_MM * 1e-3))).astype(np.int64)
     n_bins = int(bins.max()) + 1
@@ -99,15 +100,15 @@ def moment_study(scene: Scene, window_mm: tuple[float, float] = (20.0, 50.0), *,
     while nose_depth < hi_mm * 1e-3:
         if sim.time > t_cap:
             raise CaseError(f"the projectile did not reach {hi_mm} mm within {t_cap * 1e3:.3f} ms")
-        momentum = state[12:15].copy()
-        angular = state[15:18].copy()
+        momentum = state[VEL:VEL + 3].copy()
+        angular = state[ANG:ANG + 3].copy()
         t_before = sim.time
         sim.advance(math.inf, max_steps=1)       # one cycle (several steps when subcycled)
         dt = sim.time - t_before
         nose_depth = float((model.x[nodes] @ flight).max())
         if lo_mm * 1e-3 <= nose_depth <= hi_mm * 1e-3:
-            force = (state[12:15] - momentum) * mass / dt
-            moment = (state[15:18] - angular) / dt
+            force = (state[VEL:VEL + 3] - momentum) * mass / dt
+            moment = (state[ANG:ANG + 3] - angular) / dt
             samples.append((moment @ yaw_axis, force @ lateral, -(force @ flight)))
             f = model.external_force[nodes]
             np.add.at(lateral_by_bin, bins, f @ lateral)

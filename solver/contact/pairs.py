@@ -292,8 +292,9 @@ def align_with_projectile_normals(pairs, n_pairs, x, face_nodes, projectile_face
     On the 7N6's 1 mm meplat held at 3 deg yaw (`woundsim study moment`) the lateral force was
     -295 N against an axial 1 791 N at `standard` (8 gel cells per diameter) and -24 N at `fine`,
     where a normal push on the tilted meplat gives -0.052 x the axial load (-124 N with this
-    option at `standard`): it is what turns the 7N6 at `standard` (README, session 30). The node normal is the sum of its faces' area vectors in
-    the configuration x (the predicted one). The pair's depth is measured along the face normal;
+    option at `standard`): it is what turns the 7N6 at `standard` (README, session 30). The node
+    normal is the sum of its faces' area vectors in the configuration x (the predicted one). The
+    pair's depth is measured along the face normal;
     along the body's normal the same closure takes depth / cos(angle between them), and a pair
     more than 60 deg off (PROJECTILE_NORMAL_MIN_COSINE: a node on an edge pressing into the side
     of a face) keeps the face's normal. normals (n_nodes, 3) is zero scratch, left zero."""
