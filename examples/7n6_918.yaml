@@ -3,7 +3,7 @@
 # A small initial yaw (1.5 deg, typical at the muzzle) seeds the tumble; with exactly 0 deg a
 # symmetric model cannot tumble. Spin is off: in gel the overturning moment outgrows the
 # gyroscopic one within a few cm, and spin would force a full model (2x a half model's cost);
-# set `spin: false` to include it (the validation case 7n6-918 runs this scene).
+# set `spin: true` to include it (the validation case 7n6-918 runs this scene).
 title: 7N6 918 m/s
 projectile: 7n6
 impact_velocity_m_s: 918

@@ -28,6 +28,7 @@ import numba
 import numpy as np
 
 from solver.kernels.hex8 import FASTMATH
+from solver.kernels.scratch import stack_array_8
 from solver.materials.params import RHO0
 
 ALIVE = 1.0
@@ -155,7 +156,9 @@ def corner_inverted(x, conn, e):
     criterion fires -- which is how the pointed tip of a bullet pushing a single gel node ahead
     pierced a column of intact elements along the shot line (hard case short_block_exit: tip
     nodes 0.2-0.37 of an element deep inside elements with plastic strain 0.1-0.3)."""
-    dets = np.empty(8)
+    # (on the stack: the contact checks some hundreds to thousands of cells per pass, and an
+    # np.empty here is a heap allocation each time, solver/kernels/scratch.py)
+    dets = stack_array_8()
     total = 0.0
     for a in range(8):
         n0 = conn[e, a]

@@ -54,7 +54,8 @@ class EnergyAudit:
         return asdict(self)
 
 
-CONTACT_SEARCH_INDEX = -3       # the search state's place in the contact tuple (cycle.run_cycles unpacks it)
+CONTACT_SEARCH_INDEX = -5       # the search state's place in the contact tuple (cycle.run_cycles unpacks it)
+CONTACT_STATE_INDEX = -7        # the per-node contact history's (pairs.new_contact_state)
 
 
 def _contact_arguments(model: Model, contact):
@@ -69,7 +70,7 @@ def _contact_arguments(model: Model, contact):
                   i64(), np.zeros(model.n_nodes, np.uint8), np.zeros((0, 3)), i64(), np.zeros(0), i64(),
                   np.zeros(3), np.zeros(3, np.int64), i64(1), i64(), i64(1),
                   np.zeros((0, N_PAIR_COLUMNS)), np.zeros((1, N_STATE_COLUMNS)), i64(), new_search_state(),
-                  np.zeros((0, 3)), np.zeros((0, 3)))
+                  np.zeros((0, 3)), np.zeros((0, 3)), i64(), i64())
         return arrays, params, 0
     faces = contact.faces
     capacity = min(faces.n_faces, model.n_nodes, 500_000) + 4096
@@ -85,7 +86,10 @@ def _contact_arguments(model: Model, contact):
               # candidate target faces near the projectile (a Verlet list, solver/contact/step.py)
               np.zeros(faces.n_faces, np.int64), new_search_state(),
               # predicted positions and sweep displacements of the kinematic contact (rigid projectile)
-              np.zeros((model.n_nodes, 3)), np.zeros((model.n_nodes, 3)))
+              np.zeros((model.n_nodes, 3)), np.zeros((model.n_nodes, 3)),
+              # the target nodes listed with the candidate faces; the contact pass that last checked each
+              # intact gel cell (solver/contact/step.py SEARCH_NODE_COUNT, SEARCH_PASSES)
+              np.zeros(len(contact.target_node_grid.ids), np.int64), np.full(model.n_elements, -1, np.int64))
     params[C_MARGIN] = contact.margin
     params[C_SEARCH_SLACK] = contact.search_slack_radii * contact.projectile_radius
     params[C_FRICTION] = contact.friction

@@ -118,7 +118,14 @@ def _face_near(x, face_nodes, f, near_lo, near_hi):
 # travel since the build plus the growth of the near box beyond its build-time extent reaches
 # that slack, so that no unlisted face can have reached the near box.
 SEARCH_COUNT, SEARCH_TRAVEL, SEARCH_BUILDS, SEARCH_SLACK, SEARCH_BOX = 0, 1, 2, 3, 4   # BOX..BOX+5: lo, hi
-N_SEARCH = 10
+# The gel nodes are listed the same way at the same builds (node_candidates): the per-step scan of the
+# static node grid over the wide box visited every node there, 93 000 on the 7N6 standard (0.8 ms of the
+# contact pass's 9 ms, session 31), to keep the few hundred inside the near box. SEARCH_PASSES counts
+# the contact passes: an intact gel cell is checked once per pass (element_checked holds the pass of
+# its last check), not once for each of its faces in the list (11 260 checks of 2 207 cells per pass
+# on that run).
+SEARCH_NODE_COUNT, SEARCH_PASSES = 10, 11
+N_SEARCH = 12
 
 
 def new_search_state() -> np.ndarray:
@@ -142,12 +149,29 @@ def _search_is_stale(search, near_lo, near_hi):
 
 @numba.njit(cache=True)
 def _build_candidates(x, alive, face_nodes, face_owner, face_other, origin, cell, dims, ptr, ids,
-                      wide_lo, wide_hi, near_lo, near_hi, slack, candidates, search):
+                      node_origin, node_cell, node_dims, node_ptr, node_ids,
+                      wide_lo, wide_hi, near_lo, near_hi, slack, candidates, node_candidates, search):
     """List the target faces (from the static grid of initial centres, out to the margin) whose
     current box meets the near box widened by `slack`; faces whose elements have all eroded
-    never come back and are left out."""
+    never come back and are left out. List the target nodes (from their static grid, out to the
+    margin) that lie inside the widened near box the same way, in the grid's order, which is the
+    order the per-step scan of the grid visited them in."""
     lo = near_lo - slack
     hi = near_hi + slack
+    m = 0
+    i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, node_origin, node_cell, node_dims)
+    for a in range(i0, i1 + 1):
+        for b in range(j0, j1 + 1):
+            for c in range(k0, k1 + 1):
+                flat = (a * node_dims[1] + b) * node_dims[2] + c
+                for q in range(node_ptr[flat], node_ptr[flat + 1]):
+                    node = node_ids[q]
+                    if (x[node, 0] < lo[0] or x[node, 0] > hi[0] or x[node, 1] < lo[1] or x[node, 1] > hi[1]
+                            or x[node, 2] < lo[2] or x[node, 2] > hi[2]):
+                        continue
+                    node_candidates[m] = node
+                    m += 1
+    search[SEARCH_NODE_COUNT] = m
     n = 0
     i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, origin, cell, dims)
     for a in range(i0, i1 + 1):
@@ -193,14 +217,17 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
                  margin, search_slack, friction, dt, step_fraction, min_target_size,
                  f_ext, touched, touched_flag, n_touched_prev, v_old,
                  masters, signs, slaves, grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, stats,
-                 pairs, state, candidates, search, constrained, element_forces_flat, dt_old, xp, disp, conn):
+                 pairs, state, candidates, search, constrained, element_forces_flat, dt_old, xp, disp, conn,
+                 node_candidates, element_checked):
     """Fill f_ext with this cycle's contact forces; returns (n_touched, dt_limit).
 
     touched[:n_touched] lists the nodes that carry a contact force (their velocity before the
     node update is saved in v_old for the contact work). state: the per-node contact history
     (pairs.new_contact_state). candidates, search: the candidate target faces and the state of
     their list (new_search_state; search[SEARCH_TRAVEL] is advanced by the time loop with the
-    fastest node's travel each step). xp, disp (n_nodes, 3): scratch for the predicted positions and
+    fastest node's travel each step); node_candidates the target nodes listed with them (sized for all
+    target nodes); element_checked (n_elements, int64): the pass (search[SEARCH_PASSES]) in which each
+    intact gel cell beside the projectile was last checked for failure. xp, disp (n_nodes, 3): scratch for the predicted positions and
     the sweeps' displacements (only the contact zone's rows are written and read).
 
     The pairs are found on the predicted end-of-step positions xp and their forces resolve them
@@ -210,6 +237,8 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
     at 1500 m/s while the metals were one-point elements, and runs since they are
     selective-reduced, solver/kernels/hex8_selective.py.)"""
     dt_avg = 0.5 * (dt_old + dt)
+    search[SEARCH_PASSES] += 1.0
+    this_pass = int(search[SEARCH_PASSES])
     # forces of the previous cycle are cleared where they were set
     for i in range(n_touched_prev):
         n = touched[i]
@@ -244,8 +273,9 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
     # build could bring an unlisted face into the near box), then the current box test
     if _search_is_stale(search, near_lo, near_hi):
         _build_candidates(x, alive, face_nodes, face_owner, face_other, target_face_origin, target_face_cell,
-                          target_face_dims, target_face_ptr, target_face_ids, wide_lo, wide_hi, near_lo, near_hi,
-                          search_slack, candidates, search)
+                          target_face_dims, target_face_ptr, target_face_ids, target_node_origin, target_node_cell,
+                          target_node_dims, target_node_ptr, target_node_ids, wide_lo, wide_hi, near_lo, near_hi,
+                          search_slack, candidates, node_candidates, search)
     n_target = 0
     min_size = 1e300
     # the live projectile nodes sorted by z, made when the first intact cell is checked
@@ -263,10 +293,14 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
             if not sorted_made:
                 sorted_nodes, sorted_z = nodes_by_z(x, slaves, n_live_projectile)
                 sorted_made = True
+            # (each cell once per pass: the check depends on positions only, which this pass does not
+            # move, and a cell that failed is no longer intact)
             for e in (face_owner[f], face_other[f]):
-                if alive[e] >= ALIVE and (corner_inverted(x, conn, e) or holds_projectile_node(
-                        x, conn, e, sorted_nodes, sorted_z, lo, hi, cell_corners)):
-                    alive[e] = FIRST_RAMP
+                if alive[e] >= ALIVE and element_checked[e] != this_pass:
+                    element_checked[e] = this_pass
+                    if corner_inverted(x, conn, e) or holds_projectile_node(
+                            x, conn, e, sorted_nodes, sorted_z, lo, hi, cell_corners):
+                        alive[e] = FIRST_RAMP
             sign = target_face_sign(f, face_owner, face_other, alive)
         if sign == 0:
             continue
@@ -290,27 +324,23 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
     if projectile_normal and projectile_rigid and n_pairs > 0:
         # (ContactSet.projectile_normal) the sweeps' scratch is zero outside solve_pairs
         align_with_projectile_normals(pairs, n_pairs, xp, face_nodes, projectile_faces, disp)
-    # target nodes near the projectile
+    # target nodes near the projectile (from the list made with the faces': no unlisted node can have
+    # reached the near box since its build)
     n_slaves = 0
-    i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, target_node_origin, target_node_cell, target_node_dims)
-    for a in range(i0, i1 + 1):
-        for b in range(j0, j1 + 1):
-            for c in range(k0, k1 + 1):
-                flat = (a * target_node_dims[1] + b) * target_node_dims[2] + c
-                for q in range(target_node_ptr[flat], target_node_ptr[flat + 1]):
-                    n = target_node_ids[q]
-                    if (x[n, 0] < near_lo[0] or x[n, 0] > near_hi[0] or x[n, 1] < near_lo[1]
-                            or x[n, 1] > near_hi[1] or x[n, 2] < near_lo[2] or x[n, 2] > near_hi[2]):
-                        continue
-                    if not node_is_live(n, node_slot_ptr, node_slots, alive):
-                        continue
-                    if n_slaves >= slaves.shape[0]:
-                        stats[STAT_TOO_MANY] = max(stats[STAT_TOO_MANY], OVERFLOW_TARGET_NODES)
-                        break
-                    slaves[n_slaves] = n
-                    n_slaves += 1
-                    predict_node(n, x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots,
-                                 f_ext, dt_avg, dt, xp)
+    for q in range(int(search[SEARCH_NODE_COUNT])):
+        n = node_candidates[q]
+        if (x[n, 0] < near_lo[0] or x[n, 0] > near_hi[0] or x[n, 1] < near_lo[1]
+                or x[n, 1] > near_hi[1] or x[n, 2] < near_lo[2] or x[n, 2] > near_hi[2]):
+            continue
+        if not node_is_live(n, node_slot_ptr, node_slots, alive):
+            continue
+        if n_slaves >= slaves.shape[0]:
+            stats[STAT_TOO_MANY] = max(stats[STAT_TOO_MANY], OVERFLOW_TARGET_NODES)
+            break
+        slaves[n_slaves] = n
+        n_slaves += 1
+        predict_node(n, x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots,
+                     f_ext, dt_avg, dt, xp)
 
     # target nodes against projectile faces (the master buffers are reused)
     n_proj = 0

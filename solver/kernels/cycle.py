@@ -64,7 +64,7 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
     (face_nodes, face_owner, face_other, tf_origin, tf_cell, tf_dims, tf_ptr, tf_ids,
      tn_origin, tn_cell, tn_dims, tn_ptr, tn_ids, projectile_faces, projectile_nodes,
      touched, touched_flag, v_old, masters, signs, slaves, g_origin, g_dims, g_ptr, g_ids, g_fill,
-     pairs, contact_state, candidates, search, predicted_x, sweep_disp) = contact
+     pairs, contact_state, candidates, search, predicted_x, sweep_disp, node_candidates, element_checked) = contact
     tie_slaves, tie_masters, tie_weights, tie_force, tie_contact_mass = ties
     ties_on = tie_slaves.shape[0] > 0
     # the contact sees a tied node with its own lumped mass (ties.py); its contact force goes to
@@ -140,7 +140,7 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
                 external_force, touched, touched_flag, contact_count[0], v_old,
                 masters, signs, slaves, g_origin, g_dims, g_ptr, g_ids, g_fill, contact_stats,
                 pairs, contact_state, candidates, search, constrained, element_forces_flat, dt_old,
-                predicted_x, sweep_disp, conn)
+                predicted_x, sweep_disp, conn, node_candidates, element_checked)
             contact_count[0] = n_touched
             work_totals[CONTACT_DT] = dt_limit
             work_totals[MAX_PENETRATION] = max(work_totals[MAX_PENETRATION], contact_stats[1])

@@ -33,3 +33,8 @@ def stack_array_3x8():
 @numba.njit(inline="always", cache=True)
 def stack_array_3x3():
     return numba.carray(stack_f8(9), (3, 3))
+
+
+@numba.njit(inline="always", cache=True)
+def stack_array_8():
+    return numba.carray(stack_f8(8), (8,))

@@ -30,7 +30,7 @@ from solver.builder import build_case  # noqa: E402
 from solver.case_recorder import live_projectile_nodes  # noqa: E402
 from solver.contact.pairs import H_COUNTER, S_OFFSET, S_STAMP, face_is_active  # noqa: E402
 from solver.scene import parse_scene  # noqa: E402
-from solver.simulation import Simulation  # noqa: E402
+from solver.simulation import CONTACT_STATE_INDEX, Simulation  # noqa: E402
 
 
 def main() -> None:
@@ -56,7 +56,7 @@ def main() -> None:
         for e in (int(faces.owner[f]), int(faces.other[f])):
             if e >= 0:
                 faces_of[e].append(f)
-    state = sim._contact_args[0][-5]      # contact tuple: ..., pairs, state, candidates, search, predicted x, sweep scratch
+    state = sim._contact_args[0][CONTACT_STATE_INDEX]      # the per-node contact history
     header = state.shape[0] - 1
     where = np.zeros(2, np.int64)
     one = np.zeros(1, np.int64)

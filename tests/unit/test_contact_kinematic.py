@@ -75,10 +75,10 @@ def test_the_ball_stays_out_of_live_gel(bb_run):
 
 
 def test_the_candidate_list_of_faces_finds_what_a_scan_of_every_step_finds():
-    """The contact keeps a list of the target faces near the projectile and rebuilds it only when
-    the motion since its build could have brought an unlisted face into reach
+    """The contact keeps a list of the target faces and nodes near the projectile and rebuilds it
+    only when the motion since its build could have brought an unlisted face or node into reach
     (solver/contact/step.py). With no slack it is rebuilt every step, which is the direct scan
-    of the static grid it replaced; the two runs must be the same to the last bit."""
+    of the static grids it replaced; the two runs must be the same to the last bit."""
     import dataclasses
     scene = parse_scene({"projectile": "7n6", "impact_velocity_m_s": 918.0, "yaw_deg": 0, "spin": False,
                          "preset": "preview", "block": {"length_mm": 40, "width_mm": 20, "height_mm": 20},
