@@ -235,6 +235,15 @@ def _print_headline(summary: dict) -> None:
             print(f"  {key:36s} {value}")
     for caution in cautions:
         print(f"  caution: {caution['message']}")
+    rigid = summary["headline"].get("rigid_check")
+    if rigid and rigid.get("holds") is False:
+        # the result page's notice (web/js/case.js rigidCheckNotice) in words for the terminal
+        when = f" at t = {rigid['peak_time_ms']} ms" if rigid.get("peak_time_ms") is not None else ""
+        print(f"  caution: The bullet was simulated as rigid, but the peak mean pressure on its presented area, "
+              f"{rigid['peak_mean_pressure_MPa']} MPa{when}, reached {rigid['ratio']}x the yield of its "
+              f"{rigid['material']} ({rigid['yield_MPa']} MPa): it may have deformed (a peak in the first microseconds "
+              f"is the entry's shock, brief and mesh-dependent). To simulate its deformation, add "
+              f"`effects: {{rigid_projectile: false}}` to the scene and run it again.")
 
 
 def _report(args) -> int:

@@ -43,3 +43,21 @@ def test_a_run_shorter_than_the_smoothing_window_is_taken_whole():
     check = rigid_assumption_check(INFO, t, v, yaw)
     expected = INFO.mass * deceleration / (math.pi * (0.5 * INFO.diameter) ** 2) / 1e6
     assert math.isclose(check["peak_mean_pressure_MPa"], round(expected, 2), rel_tol=1e-9)
+
+
+def test_the_command_line_cautions_when_the_check_fails(capsys):
+    """`woundsim run` and `woundsim report` say in words what the result page's notice says: a rigid
+    bullet whose check failed may have deformed, and how to run it deformable."""
+    from solver.cli import _print_headline
+    t, v, yaw = _constant_deceleration(40, 1e-6, 2.0e9)     # a hard enough stop to exceed the yield
+    check = rigid_assumption_check(INFO, t, v, yaw)
+    assert check["holds"] is False
+    _print_headline({"headline": {"rigid_check": check, "accuracy_cautions": []}})
+    out = capsys.readouterr().out
+    assert f"{check['peak_mean_pressure_MPa']} MPa" in out and f"{check['ratio']}x the yield" in out
+    assert "caution: The bullet was simulated as rigid" in out
+    assert "effects: {rigid_projectile: false}" in out
+    passed = rigid_assumption_check(INFO, *_constant_deceleration(40, 1e-6, 1.0)[:2], np.zeros(40))
+    assert passed["holds"] is True
+    _print_headline({"headline": {"rigid_check": passed}})
+    assert "caution" not in capsys.readouterr().out
