@@ -325,7 +325,9 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
         # (ContactSet.projectile_normal) the sweeps' scratch is zero outside solve_pairs
         align_with_projectile_normals(pairs, n_pairs, xp, face_nodes, projectile_faces, disp)
     # target nodes near the projectile (from the list made with the faces': no unlisted node can have
-    # reached the near box since its build)
+    # reached the near box since its build; like the faces, the list draws on the nodes whose initial
+    # position lay within the margin of the projectile's box at the build, which may have moved by up to
+    # the slack since: a live gel node dragged further than the margin less the slack is not seen)
     n_slaves = 0
     for q in range(int(search[SEARCH_NODE_COUNT])):
         n = node_candidates[q]
