@@ -50,6 +50,8 @@ def main(argv=None) -> int:
     ap.add_argument("--gel-yield-mpa", type=float, help="flow stress of the default gel [MPa]")
     ap.add_argument("--gel-shear-mpa", type=float, help="shear modulus of the default gel [MPa]")
     ap.add_argument("--gel-erosion-strain", help="plastic strain at which the default gel erodes, or 'none'")
+    ap.add_argument("--gel-erosion-distortion",
+                    help="time-step length over its undeformed value below which the default gel erodes, or 'none'")
     ap.add_argument("--impact-velocity", type=float, help="impact velocity [m/s] instead of the scene's")
     ap.add_argument("--meplat-radius-mm", type=float,
                     help="radius of the 7N6's flat nose tip [mm] (solver/projectiles/library.py, 0.5 as built)")
@@ -78,6 +80,8 @@ def main(argv=None) -> int:
         gel = gel.with_(shear_modulus=a.gel_shear_mpa * 1e6)
     if a.gel_erosion_strain is not None:
         gel = gel.with_(erosion_plastic_strain=None if a.gel_erosion_strain == "none" else float(a.gel_erosion_strain))
+    if a.gel_erosion_distortion is not None:
+        gel = gel.with_(erosion_distortion=None if a.gel_erosion_distortion == "none" else float(a.gel_erosion_distortion))
     materials.GELATIN_PRESETS["10pct-4C"] = gel      # builder.py reads the gel from this table
     if a.meplat_radius_mm is not None:
         from solver.projectiles import library
@@ -100,7 +104,7 @@ def main(argv=None) -> int:
     scene = Scene(**scene_dict)
     print("preset:", presets.PRESETS[a.preset])
     print(f"gel: G {gel.shear_modulus / 1e6:g} MPa, flow stress {gel.strength.yield_stress / 1e6:g} MPa, "
-          f"erosion strain {gel.erosion_plastic_strain}")
+          f"erosion strain {gel.erosion_plastic_strain}, erosion distortion {gel.erosion_distortion}")
 
     if a.moment_window_mm is not None:
         from solver.moment_study import format_result, moment_study
