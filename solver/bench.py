@@ -75,6 +75,9 @@ def format_kernel(result: dict) -> str:
             f"{result['compile_s']:.2f} s; {result['bytes_per_element']:.0f} bytes per element")
 
 
+BLOCKS = 8     # timed blocks per run and side in bench_contact
+
+
 def bench_contact(projectile: str = "7n6", velocity: float = 918.0, preset: str = "preview",
                   threads: int = 1, warm_s: float = 30e-6, steps: int = 200, runs: int = 3) -> dict:
     """Share of the cycle that the contact adds (issue #3: target under 30 %).
@@ -83,7 +86,8 @@ def bench_contact(projectile: str = "7n6", velocity: float = 918.0, preset: str 
     planner's rigid/deformable choice):
     one is advanced `warm_s` into the block with contact so the bullet is embedded and the channel
     open; then `steps` cycles are timed with contact, and the same number on the twin model
-    without contact (same mesh, same element and node passes). Medians of `runs`."""
+    without contact (same mesh, same element and node passes), in BLOCKS blocks per run taken in
+    turn. Medians over the blocks."""
     import numba
 
     from solver.builder import build_case
@@ -102,15 +106,20 @@ def bench_contact(projectile: str = "7n6", velocity: float = 918.0, preset: str 
     twin.start()
     twin._cycles(steps, math.inf)                     # warm-up
     timed = {"contact": [], "no_contact": []}
-    for _ in range(runs):
+    # short blocks taken in turn, BLOCKS per run: a slow stretch of a shared VM then falls on both sides
+    # alike (with one block of `steps` per side and run, the share of the same code read 0.04-0.42
+    # between runs on the 7N6 standard, session 32; in blocks 0.12-0.19 over six runs: still too coarse for
+    # a change of a few per cent of the cycle, which solver/contact/step.py times on contact_step alone)
+    block = max(1, steps // BLOCKS)
+    for _ in range(runs * BLOCKS):
         for name, s in (("contact", sim), ("no_contact", twin)):
             start = time.perf_counter()
-            s._cycles(steps, math.inf)
-            timed[name].append((time.perf_counter() - start) / steps / s.model.n_elements * 1e9)
+            s._cycles(block, math.inf)
+            timed[name].append((time.perf_counter() - start) / block / s.model.n_elements * 1e9)
     on, off = statistics.median(timed["contact"]), statistics.median(timed["no_contact"])
     return {"projectile": projectile, "velocity_m_s": velocity, "preset": preset, "threads": threads,
             "elements": with_contact.model.n_elements, "rigid_projectile": with_contact.rigid is not None,
             "ns_per_element_cycle_with_contact": on, "ns_per_element_cycle_without_contact": off,
-            "contact_share": (on - off) / off, "steps_per_run": steps, "runs": runs,
+            "contact_share": (on - off) / off, "steps_per_run": steps, "runs": runs, "blocks_per_run": BLOCKS,
             # how often the contact's candidate face list was rebuilt over the embedded run
             "contact_list_builds_per_step": sim.contact_search_builds / max(sim.steps, 1)}
