@@ -109,7 +109,7 @@ def bench_contact(projectile: str = "7n6", velocity: float = 918.0, preset: str 
     # short blocks taken in turn, BLOCKS per run: a slow stretch of a shared VM then falls on both sides
     # alike (with one block of `steps` per side and run, the share of the same code read 0.04-0.42
     # between runs on the 7N6 standard, session 32; in blocks 0.12-0.19 over six runs: still too coarse for
-    # a change of a few per cent of the cycle, which solver/contact/step.py times on contact_step alone)
+    # a change of a few per cent of the cycle: README "The contact" times such a change on contact_step alone)
     block = max(1, steps // BLOCKS)
     for _ in range(runs * BLOCKS):
         for name, s in (("contact", sim), ("no_contact", twin)):
