@@ -46,9 +46,13 @@ class ContactSet:
     # memory_steps steps goes on
     release_speed: float = 5.0        # [m/s]
     memory_steps: int = 3
-    # slack of the candidate list of target faces around the near box, in projectile radii
-    # (solver/contact/step.py: rebuilt when the motion since its build could use it up)
-    search_slack_radii: float = 1.0
+    # slack of the candidate lists of target faces and nodes around the near box, in projectile radii
+    # (solver/contact/step.py: rebuilt when the motion since its build could use it up). Any slack gives
+    # the same run to the bit; it only trades the pass over the list against its rebuilds. contact_step on
+    # the 7N6 `standard` at 0.15 ms (subcycled, a rebuild every 15.8 steps at 1.0): 5.8 ms a pass with the
+    # list kept and ~9.5 ms rebuilding at 1.0, 4.3 / ~10 at 0.5, 3.5 / ~9 at 0.25, 9.0 / 12.7 at 2.0, so about
+    # 6.0, 5.0, 4.9 and 9.1 ms a step; the `preview` at 0.3 ms 0.90 ms a step at 1.0, 0.83 at 0.5 (session 32)
+    search_slack_radii: float = 0.5
     # a projectile node pressing into a gel face is pushed along the (rigid) projectile's surface
     # normal instead of the face's (solver/contact/pairs.align_with_projectile_normals). Off: every
     # recorded result was made without it, and the 7N6's tumble at `standard` comes from the
