@@ -109,6 +109,13 @@ def _face_near(x, face_nodes, f, near_lo, near_hi):
     return True
 
 
+@numba.njit(inline="always", cache=True)
+def _node_inside(x, n, lo, hi):
+    """Node n lies inside the box lo..hi (its faces included)."""
+    return not (x[n, 0] < lo[0] or x[n, 0] > hi[0] or x[n, 1] < lo[1] or x[n, 1] > hi[1]
+                or x[n, 2] < lo[2] or x[n, 2] > hi[2])
+
+
 # Candidate target faces (a Verlet list; LS-DYNA and OpenRadioss re-sort their contact buckets
 # every few cycles the same way). Scanning the static grid of initial positions out to the
 # margin (the projectile's length plus two calibres, for the gel the projectile drags along)
@@ -166,11 +173,9 @@ def _build_candidates(x, alive, face_nodes, face_owner, face_other, origin, cell
                 flat = (a * node_dims[1] + b) * node_dims[2] + c
                 for q in range(node_ptr[flat], node_ptr[flat + 1]):
                     node = node_ids[q]
-                    if (x[node, 0] < lo[0] or x[node, 0] > hi[0] or x[node, 1] < lo[1] or x[node, 1] > hi[1]
-                            or x[node, 2] < lo[2] or x[node, 2] > hi[2]):
-                        continue
-                    node_candidates[m] = node
-                    m += 1
+                    if _node_inside(x, node, lo, hi):
+                        node_candidates[m] = node
+                        m += 1
     search[SEARCH_NODE_COUNT] = m
     n = 0
     i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, origin, cell, dims)
@@ -331,8 +336,7 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
     n_slaves = 0
     for q in range(int(search[SEARCH_NODE_COUNT])):
         n = node_candidates[q]
-        if (x[n, 0] < near_lo[0] or x[n, 0] > near_hi[0] or x[n, 1] < near_lo[1]
-                or x[n, 1] > near_hi[1] or x[n, 2] < near_lo[2] or x[n, 2] > near_hi[2]):
+        if not _node_inside(x, n, near_lo, near_hi):
             continue
         if not node_is_live(n, node_slot_ptr, node_slots, alive):
             continue
