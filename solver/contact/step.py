@@ -4,6 +4,7 @@ solver/contact/pairs.py), solve their forces (solver/contact/kinematic.py), retu
 time-step limit."""
 import numba
 import numpy as np
+from numba import prange
 
 from solver.contact.grid import cell_range
 from solver.contact.kinematic import predict_node, solve_pairs
@@ -214,6 +215,119 @@ def _take_master(f, sign, slot, masters, signs, face_nodes, x, v, mass, constrai
     return size
 
 
+@numba.njit(inline="always", cache=True)
+def _cell_fails(x, conn, e, sorted_nodes, sorted_z, nodes_lo, nodes_hi, xe):
+    """The check an intact gel cell beside the projectile gets once per pass: it fails when it turned
+    inside out at a corner (solver/erosion.py corner_inverted) or holds a projectile node
+    (holds_projectile_node). Positions only."""
+    return corner_inverted(x, conn, e) or holds_projectile_node(x, conn, e, sorted_nodes, sorted_z, nodes_lo,
+                                                                nodes_hi, xe)
+
+
+# The parts of the pass that read positions only run over the threads (session 33); what depends on the order
+# (which cells fail, which faces and nodes are listed, and in what order) is decided in one thread in the
+# order of the lists, so the run is the same to the bit whatever the thread count. In one thread, on the 7N6
+# `standard` at 0.15 ms, the candidate faces' loop took 3.6 of the pass's 4.9 ms (14 460 faces tested
+# against the near box, ~2 000 cells checked, 449 faces listed with their nodes predicted), the gel nodes'
+# loop 0.5 ms.
+FACE_CHUNK = 256             # candidate faces per task of the parallel loops (its cells go to their own segment)
+NOT_NEAR, ORDER_DEPENDENT = 3, 2      # face codes besides a sign (-1, 0, 1), _classify_faces
+
+
+@numba.njit(parallel=True, cache=True)
+def _classify_faces(x, alive, face_nodes, face_owner, face_other, candidates, count, near_lo, near_hi, codes,
+                    cells, cell_counts, element_checked, this_pass):
+    """codes[q] = NOT_NEAR for a candidate face whose current box misses the near box, else its sign now
+    (target_face_sign). The intact cells of the near faces intact on both sides go, each marked in
+    element_checked with -2 this_pass, into their chunk's segment of cells (cells[2 FACE_CHUNK c:],
+    cell_counts[c] of them): any cell the pass checks is among them (a cell it checks is intact then, so it
+    was at the start, and a face beside an intact cell that is exposed, or borders a failing cell, stays so
+    through the pass). Two chunks may list the same cell, which is then checked twice, to the same outcome."""
+    n_chunks = (count + FACE_CHUNK - 1) // FACE_CHUNK
+    for c in prange(n_chunks):
+        m = 0
+        base = 2 * FACE_CHUNK * c
+        for q in range(c * FACE_CHUNK, min((c + 1) * FACE_CHUNK, count)):
+            f = candidates[q]
+            if not _face_near(x, face_nodes, f, near_lo, near_hi):
+                codes[q] = NOT_NEAR
+                continue
+            sign = target_face_sign(f, face_owner, face_other, alive)
+            codes[q] = sign
+            if sign != 0 or face_other[f] < 0:
+                continue
+            for e in (face_owner[f], face_other[f]):
+                if alive[e] >= ALIVE and -element_checked[e] // 2 != this_pass:
+                    element_checked[e] = -2 * this_pass
+                    cells[base + m] = e
+                    m += 1
+        cell_counts[c] = m
+
+
+@numba.njit(parallel=True, cache=True)
+def _check_cells(x, conn, cells, cell_counts, sorted_nodes, sorted_z, nodes_lo, nodes_hi, element_checked,
+                 this_pass):
+    """Check the cells _classify_faces listed: element_checked becomes -(2 this_pass + 1) for a cell that
+    fails, stays -(2 this_pass) for one that holds (either distinct from any pass number)."""
+    for c in prange(cell_counts.shape[0]):
+        corners = np.empty((8, 3))
+        for i in range(2 * FACE_CHUNK * c, 2 * FACE_CHUNK * c + cell_counts[c]):
+            e = cells[i]
+            if _cell_fails(x, conn, e, sorted_nodes, sorted_z, nodes_lo, nodes_hi, corners):
+                element_checked[e] = -(2 * this_pass + 1)
+
+
+@numba.njit(parallel=True, cache=True)
+def _mark_order_dependent(face_owner, face_other, candidates, count, alive, codes, element_checked, this_pass):
+    """codes[q] = ORDER_DEPENDENT for a near face beside a cell that fails in this pass: whether and when
+    that cell fails, and so the face's sign, depend on the faces before it in the list. Every other face
+    keeps its sign through the pass."""
+    fails = -(2 * this_pass + 1)
+    for q in prange(count):
+        if codes[q] == NOT_NEAR:
+            continue
+        f = candidates[q]
+        e = face_owner[f]
+        special = alive[e] >= ALIVE and element_checked[e] == fails
+        e = face_other[f]
+        if e >= 0 and alive[e] >= ALIVE and element_checked[e] == fails:
+            special = True
+        if special:
+            codes[q] = ORDER_DEPENDENT
+
+
+@numba.njit(parallel=True, cache=True)
+def _predict_faces(faces, count, face_nodes, x, v, mass, constrained, element_forces_flat, node_slot_ptr,
+                   node_slots, f_ext, dt_avg, dt, xp, sizes):
+    """Predict where the nodes of faces[:count] go this step (a node shared by two faces is predicted by
+    both, to the same value) and their sizes (sizes[i])."""
+    for i in prange(count):
+        f = faces[i]
+        for col in range(face_nodes.shape[1]):
+            if face_nodes[f, col] >= 0:
+                predict_node(face_nodes[f, col], x, v, mass, constrained, element_forces_flat,
+                             node_slot_ptr, node_slots, f_ext, dt_avg, dt, xp)
+        _, _, _, _, _, _, size = _face_geometry(x, face_nodes, f, 1.0)
+        sizes[i] = size
+
+
+@numba.njit(parallel=True, cache=True)
+def _nodes_in_play(x, node_candidates, count, near_lo, near_hi, node_slot_ptr, node_slots, alive, flags):
+    """flags[q] = 1 when listed target node q is inside the near box and held by a live element."""
+    for q in prange(count):
+        n = node_candidates[q]
+        flags[q] = 1 if (_node_inside(x, n, near_lo, near_hi)
+                         and node_is_live(n, node_slot_ptr, node_slots, alive)) else 0
+
+
+@numba.njit(parallel=True, cache=True)
+def _predict_nodes(nodes, count, x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots, f_ext,
+                   dt_avg, dt, xp):
+    for i in prange(count):
+        predict_node(nodes[i], x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots,
+                     f_ext, dt_avg, dt, xp)
+
+
 @numba.njit(cache=True)
 def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_owner, face_other,
                  target_face_origin, target_face_cell, target_face_dims, target_face_ptr, target_face_ids,
@@ -283,41 +397,62 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
                           search_slack, candidates, node_candidates, search)
     n_target = 0
     min_size = 1e300
-    # the live projectile nodes sorted by z, made when the first intact cell is checked
-    sorted_made = False
-    sorted_nodes = slaves[:0].copy()
-    sorted_z = np.empty(0)
+    n_candidates = int(search[SEARCH_COUNT])
+    codes = np.empty(n_candidates, np.int8)
+    cells = np.empty(2 * FACE_CHUNK * ((n_candidates + FACE_CHUNK - 1) // FACE_CHUNK), np.int64)
+    cell_counts = np.zeros((n_candidates + FACE_CHUNK - 1) // FACE_CHUNK, np.int64)
+    _classify_faces(x, alive, face_nodes, face_owner, face_other, candidates, n_candidates, near_lo, near_hi, codes,
+                    cells, cell_counts, element_checked, this_pass)
+    # the live projectile nodes sorted by z (holds_projectile_node)
+    if cell_counts.sum() > 0:
+        sorted_nodes, sorted_z = nodes_by_z(x, slaves, n_live_projectile)
+        _check_cells(x, conn, cells, cell_counts, sorted_nodes, sorted_z, lo, hi, element_checked, this_pass)
+        _mark_order_dependent(face_owner, face_other, candidates, n_candidates, alive, codes, element_checked,
+                              this_pass)
+    else:
+        sorted_nodes = slaves[:0].copy()
+        sorted_z = np.empty(0)
     cell_corners = np.empty((8, 3))
-    for q in range(int(search[SEARCH_COUNT])):
+    for q in range(n_candidates):
+        sign = codes[q]
+        if sign == NOT_NEAR:
+            continue                    # (a face away from the projectile is neither checked nor listed)
         f = candidates[q]
-        sign = target_face_sign(f, face_owner, face_other, alive)
-        if sign == 0 and face_other[f] >= 0 and _face_near(x, face_nodes, f, near_lo, near_hi):
-            # an intact element by the projectile turned inside out at a corner
-            # (solver/erosion.py corner_inverted) or holding a projectile node
-            # (holds_projectile_node) fails; its faces then switch on
-            if not sorted_made:
-                sorted_nodes, sorted_z = nodes_by_z(x, slaves, n_live_projectile)
-                sorted_made = True
-            # (each cell once per pass: the check depends on positions only, which this pass does not
-            # move, and a cell that failed is no longer intact)
-            for e in (face_owner[f], face_other[f]):
-                if alive[e] >= ALIVE and element_checked[e] != this_pass:
-                    element_checked[e] = this_pass
-                    if corner_inverted(x, conn, e) or holds_projectile_node(
-                            x, conn, e, sorted_nodes, sorted_z, lo, hi, cell_corners):
-                        alive[e] = FIRST_RAMP
+        if sign == ORDER_DEPENDENT:
+            # in the list's order: an intact element by the projectile turned inside out at a corner
+            # (solver/erosion.py corner_inverted) or holding a projectile node (holds_projectile_node)
+            # fails; its faces then switch on (each cell once per pass: the check depends on positions
+            # only, which this pass does not move, and a cell that failed is no longer intact; its outcome
+            # was found above)
             sign = target_face_sign(f, face_owner, face_other, alive)
+            if sign == 0 and face_other[f] >= 0:
+                for e in (face_owner[f], face_other[f]):
+                    if alive[e] >= ALIVE and element_checked[e] != this_pass:
+                        outcome = -element_checked[e] - 2 * this_pass
+                        if outcome != 0 and outcome != 1:
+                            # (not listed by _classify_faces: cannot happen, see there)
+                            if sorted_nodes.shape[0] == 0:
+                                sorted_nodes, sorted_z = nodes_by_z(x, slaves, n_live_projectile)
+                            outcome = 1 if _cell_fails(x, conn, e, sorted_nodes, sorted_z, lo, hi,
+                                                       cell_corners) else 0
+                        element_checked[e] = this_pass
+                        if outcome == 1:
+                            alive[e] = FIRST_RAMP
+                sign = target_face_sign(f, face_owner, face_other, alive)
         if sign == 0:
-            continue
-        if not _face_near(x, face_nodes, f, near_lo, near_hi):
             continue
         if n_target >= masters.shape[0]:
             stats[STAT_TOO_MANY] = max(stats[STAT_TOO_MANY], OVERFLOW_TARGET_FACES)
             break
-        size = _take_master(f, sign, n_target, masters, signs, face_nodes, x, v, mass, constrained,
-                            element_forces_flat, node_slot_ptr, node_slots, f_ext, dt_avg, dt, xp)
+        masters[n_target] = f
+        signs[n_target] = sign
         n_target += 1
-        min_size = min(min_size, size)
+    # where the listed faces' nodes go this step, and their sizes (the loop reads positions, not predictions)
+    sizes = np.empty(n_target)
+    _predict_faces(masters, n_target, face_nodes, x, v, mass, constrained, element_forces_flat, node_slot_ptr,
+                   node_slots, f_ext, dt_avg, dt, xp, sizes)
+    for i in range(n_target):
+        min_size = min(min_size, sizes[i])
     grid_cell = 2.0 * max(min_size, 1e-6) if n_target > 0 else projectile_radius
     # projectile nodes against target faces
     n_pairs = collect_pairs(xp, mass, face_nodes, signs, masters, n_target, slaves,
@@ -333,20 +468,20 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
     # reached the near box since its build; like the faces, the list draws on the nodes whose initial
     # position lay within the margin of the projectile's box at the build, which may have moved by up to
     # the slack since: a live gel node dragged further than the margin less the slack is not seen)
+    n_listed = int(search[SEARCH_NODE_COUNT])
+    in_play = np.empty(n_listed, np.uint8)
+    _nodes_in_play(x, node_candidates, n_listed, near_lo, near_hi, node_slot_ptr, node_slots, alive, in_play)
     n_slaves = 0
-    for q in range(int(search[SEARCH_NODE_COUNT])):
-        n = node_candidates[q]
-        if not _node_inside(x, n, near_lo, near_hi):
-            continue
-        if not node_is_live(n, node_slot_ptr, node_slots, alive):
+    for q in range(n_listed):
+        if in_play[q] == 0:
             continue
         if n_slaves >= slaves.shape[0]:
             stats[STAT_TOO_MANY] = max(stats[STAT_TOO_MANY], OVERFLOW_TARGET_NODES)
             break
-        slaves[n_slaves] = n
+        slaves[n_slaves] = node_candidates[q]
         n_slaves += 1
-        predict_node(n, x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots,
-                     f_ext, dt_avg, dt, xp)
+    _predict_nodes(slaves, n_slaves, x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots,
+                   f_ext, dt_avg, dt, xp)
 
     # target nodes against projectile faces (the master buffers are reused)
     n_proj = 0

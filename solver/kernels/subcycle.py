@@ -150,6 +150,16 @@ def assign_levels(state, elem_level, elem_dt_stable, node_level, alive, material
         edges[i] = 2.0 ** (i / STEP_CHOICES_PER_OCTAVE)
     histograms = np.zeros((n_chunks, n_bins + 1), np.int64)     # (the last column: above the top edge)
     live_counts = np.zeros(n_chunks, np.int64)
+    # pass 0: node_level starts as the zone flag, 0 inside the projectile's box and max_level outside; the
+    # element passes read it as the flag, and the nodes' levels are lowered from there (pass 3). (Testing the
+    # box once per node instead of at every element's 8 corners, and pass 3 as it is: 5.8 against 11.4 ms a
+    # cycle on the 7N6 `standard` at 0.15 ms, 0.90 against 1.14 ms on the `preview` at 0.3 ms, medians of 15
+    # interleaved calls, 2 threads, session 33; the same levels)
+    n_node_chunks = (n_nodes + CHUNK - 1) // CHUNK
+    for c in prange(n_node_chunks):
+        for n in range(c * CHUNK, min((c + 1) * CHUNK, n_nodes)):
+            inside = lo0 <= x[n, 0] <= hi0 and lo1 <= x[n, 1] <= hi1 and lo2 <= x[n, 2] <= hi2
+            node_level[n] = 0 if inside else max_level
     # pass 1: which cells may take a coarse level at all (elem_level = max_level) and the histogram of
     # their steps over the range the candidate steps can reach (y >= 1: level 1 at half the stable step)
     for c in prange(n_chunks):
@@ -166,8 +176,7 @@ def assign_levels(state, elem_level, elem_dt_stable, node_level, alive, material
                 if y >= 1.0:
                     cap = max_level
                     for a in range(8):
-                        n = conn[e, a]
-                        if lo0 <= x[n, 0] <= hi0 and lo1 <= x[n, 1] <= hi1 and lo2 <= x[n, 2] <= hi2:
+                        if node_level[conn[e, a]] == 0:       # a corner in the projectile's zone (pass 0)
                             cap = 0
                             break
                     if cap > 0:
@@ -189,7 +198,9 @@ def assign_levels(state, elem_level, elem_dt_stable, node_level, alive, material
                                            state[SUB_MIN_STEP_FRACTION])
     reference = reference * fraction
     # pass 2: the largest level k <= the cap with dt_e >= LEVEL_MARGIN 2^k x the chosen reference
+    finer_counts = np.zeros(n_chunks, np.int64)        # live elements below max_level, for pass 3
     for c in prange(n_chunks):
+        finer = 0
         for e in range(c * CHUNK, min((c + 1) * CHUNK, n_elements)):
             if elem_level[e] > 0:
                 ratio = elem_dt_stable[e] / reference
@@ -199,17 +210,36 @@ def assign_levels(state, elem_level, elem_dt_stable, node_level, alive, material
                     level += 1
                     bound *= 2.0
                 elem_level[e] = level
-    n_node_chunks = (n_nodes + CHUNK - 1) // CHUNK
-    for c in prange(n_node_chunks):
-        for n in range(c * CHUNK, min((c + 1) * CHUNK, n_nodes)):
-            level = max_level
-            for k in range(node_slot_ptr[n], node_slot_ptr[n + 1]):
-                e = node_slots[k] // 8
-                if alive[e] > 0.0 and elem_level[e] < level:
-                    level = elem_level[e]
-            if lo0 <= x[n, 0] <= hi0 and lo1 <= x[n, 1] <= hi1 and lo2 <= x[n, 2] <= hi2:
-                level = 0
-            node_level[n] = level
+            if elem_level[e] < max_level and alive[e] > 0.0:
+                finer += 1
+        finer_counts[c] = finer
+    # pass 3: a node takes the smallest level of its live elements (the zone's nodes are at 0 already). Where
+    # few elements are finer than max_level (the 7N6 `standard`: 43 k of 378 k) they lower their nodes, in
+    # one thread (two elements share nodes; the minimum does not depend on the order); otherwise (the
+    # `preview`, mostly at level 1 under a handful at 2) every node takes the minimum over its element slots,
+    # over the threads. The same levels either way
+    n_finer = 0
+    for c in range(n_chunks):
+        n_finer += finer_counts[c]
+    if 2 * n_finer < n_nodes:
+        for e in range(n_elements):
+            level = elem_level[e]
+            if level < max_level and alive[e] > 0.0:
+                for a in range(8):
+                    n = conn[e, a]
+                    if level < node_level[n]:
+                        node_level[n] = level
+    else:
+        for c in prange(n_node_chunks):
+            for n in range(c * CHUNK, min((c + 1) * CHUNK, n_nodes)):
+                level = node_level[n]
+                if level == 0:
+                    continue
+                for k in range(node_slot_ptr[n], node_slot_ptr[n + 1]):
+                    e = node_slots[k] // 8
+                    if alive[e] > 0.0 and elem_level[e] < level:
+                        level = elem_level[e]
+                node_level[n] = level
     # a tied slave and its two masters move together (ties.py): one level, the smallest
     for _ in range(8):
         changed = False
