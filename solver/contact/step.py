@@ -201,21 +201,6 @@ def _build_candidates(x, alive, face_nodes, face_owner, face_other, origin, cell
 
 
 @numba.njit(inline="always", cache=True)
-def _take_master(f, sign, slot, masters, signs, face_nodes, x, v, mass, constrained, element_forces_flat,
-                 node_slot_ptr, node_slots, f_ext, dt_avg, dt, xp):
-    """List face f as master number `slot` (with its side), predict where its nodes go this step
-    and return its size (for the pair grid and the contact time-step limit)."""
-    masters[slot] = f
-    signs[slot] = sign
-    for col in range(face_nodes.shape[1]):
-        if face_nodes[f, col] >= 0:
-            predict_node(face_nodes[f, col], x, v, mass, constrained, element_forces_flat,
-                         node_slot_ptr, node_slots, f_ext, dt_avg, dt, xp)
-    _, _, _, _, _, _, size = _face_geometry(x, face_nodes, f, 1.0)
-    return size
-
-
-@numba.njit(inline="always", cache=True)
 def _cell_fails(x, conn, e, sorted_nodes, sorted_z, nodes_lo, nodes_hi, xe):
     """The check an intact gel cell beside the projectile gets once per pass: it fails when it turned
     inside out at a corner (solver/erosion.py corner_inverted) or holds a projectile node
@@ -485,16 +470,20 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
 
     # target nodes against projectile faces (the master buffers are reused)
     n_proj = 0
-    psize = 1e300
     for i in range(projectile_faces.shape[0]):
         f = projectile_faces[i]
         sign = face_is_active(f, face_owner, face_other, alive)
         if sign == 0:
             continue
-        size = _take_master(f, sign, n_proj, masters, signs, face_nodes, x, v, mass, constrained,
-                            element_forces_flat, node_slot_ptr, node_slots, f_ext, dt_avg, dt, xp)
+        masters[n_proj] = f
+        signs[n_proj] = sign
         n_proj += 1
-        psize = min(psize, size)
+    projectile_sizes = np.empty(n_proj)
+    _predict_faces(masters, n_proj, face_nodes, x, v, mass, constrained, element_forces_flat, node_slot_ptr,
+                   node_slots, f_ext, dt_avg, dt, xp, projectile_sizes)
+    psize = 1e300
+    for i in range(n_proj):
+        psize = min(psize, projectile_sizes[i])
     cell2 = max(2.0 * psize, 0.25 * projectile_radius)
     total = collect_pairs(xp, mass, face_nodes, signs, masters, n_proj, slaves, n_slaves, projectile_rigid,
                           False, 0.5, cell2, grid_origin, grid_dims, grid_ptr, grid_ids, grid_fill, pairs, n_pairs)
