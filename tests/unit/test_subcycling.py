@@ -12,7 +12,8 @@ global one are updated every 2nd or 4th step, their nodes moved at the end of ea
 import numpy as np
 import pytest
 
-from solver.kernels.subcycle import LEVEL_MARGIN, MAX_LEVEL, SUB_DT, SUB_ZONE, assign_levels, level_counts
+from solver.kernels.subcycle import (LEVEL_MARGIN, MAX_LEVEL, SUB_DT, SUB_MIN_STEP_FRACTION, SUB_ZONE, assign_levels,
+                                     level_counts)
 from solver.mesh.block import box, graded_block
 from solver.model import build_model
 from solver.reference.materials import GELATIN_PRESETS, LEAD
@@ -172,3 +173,45 @@ def test_a_free_subcycled_block_conserves_momentum_and_moves_like_the_unsubcycle
     u_plain = u_plain + v_plain * (sub.time - plain.time)
     assert np.abs(u_sub - u_plain).max() < 0.01 * np.abs(u_plain).max()
     assert np.abs(s_sub - s_plain).max() < 0.03 * np.abs(s_plain).max()
+
+
+def _node_levels_by_numpy(model, elem_level, inside, max_level):
+    """Every node at the smallest level of its live elements (max_level where none is live), 0 in the zone."""
+    level = np.full(model.n_nodes, max_level, np.int64)
+    live = model.alive > 0.0
+    for a in range(8):
+        np.minimum.at(level, model.conn[live, a], elem_level[live].astype(np.int64))
+    level[inside] = 0
+    return level
+
+
+@pytest.mark.parametrize("most_finer", [False, True], ids=["few-finer-elements", "most-elements-finer"])
+def test_node_levels_are_the_smallest_of_their_live_elements_either_way_they_are_found(most_finer):
+    """assign_levels finds the node levels from the few elements finer than max_level where they are few (the
+    7N6 standard) and from every node's element slots otherwise (the preview): both give each node exactly the
+    smallest level of its live elements, 0 in the projectile's zone."""
+    model, state, elem_level, elem_dt, node_level = _after_first_steps()
+    near_axis = np.flatnonzero(np.linalg.norm(model.x[:, :2], axis=1) < 1e-3)[:4].astype(np.int64)
+    state[SUB_ZONE] = 0.004
+    reference = state[SUB_DT] / model.time_step_safety
+    if most_finer:
+        # every cell's own step 3x the reference step: level 1 at the stable step, which the cycle must keep
+        elem_dt[:] = LEVEL_MARGIN * 3.0 * reference
+        state[SUB_MIN_STEP_FRACTION] = 1.0
+    else:
+        elem_dt[:] = LEVEL_MARGIN * 8.0 * reference       # every cell outside the zone at MAX_LEVEL
+    model.alive[::37] = 0.0                           # some eroded cells, which the nodes ignore
+    _assign(model, state, elem_level, elem_dt, node_level, near_axis, reference)
+    live = model.alive > 0.0
+    finer = int(((elem_level < MAX_LEVEL) & live).sum())
+    assert (2 * finer >= model.n_nodes) == most_finer          # the branch this parameter is meant to take
+    lo, hi = model.x[near_axis].min(axis=0) - 0.004, model.x[near_axis].max(axis=0) + 0.004
+    inside = ((model.x >= lo) & (model.x <= hi)).all(axis=1)
+    expected = _node_levels_by_numpy(model, elem_level, inside, MAX_LEVEL)
+    tied = np.zeros(model.n_nodes, bool)
+    tied[model.tie_slaves] = True
+    tied[model.tie_masters.ravel()] = True
+    assert inside.any() and (~tied).sum() > 0.5 * model.n_nodes
+    np.testing.assert_array_equal(node_level[~tied], expected[~tied])
+    # (a tie group takes the smallest level of its members: never coarser than any of them alone)
+    assert (node_level[tied] <= expected[tied]).all()
