@@ -388,16 +388,13 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
     cell_counts = np.zeros((n_candidates + FACE_CHUNK - 1) // FACE_CHUNK, np.int64)
     _classify_faces(x, alive, face_nodes, face_owner, face_other, candidates, n_candidates, near_lo, near_hi, codes,
                     cells, cell_counts, element_checked, this_pass)
-    # the live projectile nodes sorted by z (holds_projectile_node)
     if cell_counts.sum() > 0:
+        # (with the live projectile nodes sorted by z, for holds_projectile_node)
         sorted_nodes, sorted_z = nodes_by_z(x, slaves, n_live_projectile)
         _check_cells(x, conn, cells, cell_counts, sorted_nodes, sorted_z, lo, hi, element_checked, this_pass)
         _mark_order_dependent(face_owner, face_other, candidates, n_candidates, alive, codes, element_checked,
                               this_pass)
-    else:
-        sorted_nodes = slaves[:0].copy()
-        sorted_z = np.empty(0)
-    cell_corners = np.empty((8, 3))
+    fails = -(2 * this_pass + 1)
     for q in range(n_candidates):
         sign = codes[q]
         if sign == NOT_NEAR:
@@ -408,21 +405,15 @@ def contact_step(x, v, mass, alive, node_slot_ptr, node_slots, face_nodes, face_
             # (solver/erosion.py corner_inverted) or holding a projectile node (holds_projectile_node)
             # fails; its faces then switch on (each cell once per pass: the check depends on positions
             # only, which this pass does not move, and a cell that failed is no longer intact; its outcome
-            # was found above)
+            # was found above: a cell checked here is intact, so its face was near and intact on both sides
+            # at the start, and _classify_faces listed it)
             sign = target_face_sign(f, face_owner, face_other, alive)
             if sign == 0 and face_other[f] >= 0:
                 for e in (face_owner[f], face_other[f]):
                     if alive[e] >= ALIVE and element_checked[e] != this_pass:
-                        outcome = -element_checked[e] - 2 * this_pass
-                        if outcome != 0 and outcome != 1:
-                            # (not listed by _classify_faces: cannot happen, see there)
-                            if sorted_nodes.shape[0] == 0:
-                                sorted_nodes, sorted_z = nodes_by_z(x, slaves, n_live_projectile)
-                            outcome = 1 if _cell_fails(x, conn, e, sorted_nodes, sorted_z, lo, hi,
-                                                       cell_corners) else 0
-                        element_checked[e] = this_pass
-                        if outcome == 1:
+                        if element_checked[e] == fails:
                             alive[e] = FIRST_RAMP
+                        element_checked[e] = this_pass
                 sign = target_face_sign(f, face_owner, face_other, alive)
         if sign == 0:
             continue
