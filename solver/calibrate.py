@@ -89,6 +89,12 @@ def calibrate(threads: list[int] | None = None, cases=CALIBRATION_CASES, output:
                                  "total_s": total})
                 short, long_ = runs
                 per_step = (long_["time_loop_s"] - short["time_loop_s"]) / max(long_["steps"] - short["steps"], 1)
+                noisy = not per_step > 0.0
+                if noisy:
+                    # the longer run took no longer (a loaded machine: seen on the 2-core VM with a test run
+                    # beside it): its own time per step, which also holds its snapshots and zone samples, is
+                    # too high but not meaningless, as a negative cost would be
+                    per_step = long_["time_loop_s"] / max(long_["steps"], 1)
                 # what a case costs besides its steps: set-up, output, snapshots and zone samples
                 fixed = long_["total_s"] - long_["compile_or_cache_load_s"] - long_["steps"] * per_step
                 meshes.append({"elements": long_["elements"], "seconds_per_step": per_step, "fixed_s": fixed})
@@ -98,7 +104,9 @@ def calibrate(threads: list[int] | None = None, cases=CALIBRATION_CASES, output:
                 progress(f"  {n_threads} thread(s), {preset:8s} {long_['elements']:7,d} elements: "
                          f"{short['steps']} and {long_['steps']} steps, {per_step * 1e3:.2f} ms per step "
                          f"({per_step / long_['elements'] * 1e9:.0f} ns per element-cycle), {fixed:.1f} s besides "
-                         f"the steps, compile or cache load {short['compile_or_cache_load_s']:.1f} s")
+                         f"the steps, compile or cache load {short['compile_or_cache_load_s']:.1f} s"
+                         + (" (the longer run was not slower: its own time per step taken, re-run on a quiet "
+                            "machine)" if noisy else ""))
             fits[n_threads] = fit_step_cost([m["elements"] for m in meshes], [m["seconds_per_step"] for m in meshes])
     one = fits.get(1) or next(iter(fits.values()))
     two = fits.get(2) or one

@@ -67,3 +67,28 @@ def test_calibrate_runs_real_cases_and_stores_what_it_measured(tmp_path, monkeyp
     assert stored["ns_per_element_cycle_2_threads"] == stored["ns_per_element_cycle_1_thread"]   # 1 thread only
     # what the estimates now use
     assert estimate.cost_model()["ns_per_element_cycle_1_thread"] == stored["ns_per_element_cycle_1_thread"]
+
+
+def test_a_longer_run_that_took_no_longer_gives_no_negative_cost(tmp_path, monkeypatch):
+    """On a loaded machine the longer of a mesh's two runs can take less time than the shorter one; the
+    calibration then takes the longer run's own time per step (too high, never negative) and says so."""
+    import solver.run
+
+    def fake_run_case(scene, out_dir, threads=None):
+        elements = 1000 if scene.block.length_mm < 50 else 8000
+        steps = 100 if scene.end_time_ms < 0.01 else 300
+        # the large mesh's longer run is measured faster than its shorter one
+        loop = {(1000, 100): 0.1, (1000, 300): 0.3, (8000, 100): 2.4, (8000, 300): 2.0}[(elements, steps)]
+        return {"timings": {"elements": elements, "steps": steps, "time_loop_s": loop,
+                            "compile_or_cache_load_s": 0.0}}
+
+    monkeypatch.setattr(solver.run, "run_case", fake_run_case)
+    lines = []
+    calibrate([1], cases=(("preview", (40.0, 20.0, 20.0), (0.005, 0.015)),
+                          ("preview", (80.0, 40.0, 40.0), (0.005, 0.015))),
+              output=tmp_path / "cost.json", progress=lines.append)
+    stored = json.loads((tmp_path / "cost.json").read_text())
+    assert "not slower" not in lines[0] and "not slower" in lines[1]
+    # small mesh (0.3 - 0.1) s / 200 steps, large 2.0 s / 300 steps: a positive slope (from the difference,
+    # -2 ms a step, it was -330 ns per element-cycle)
+    assert stored["ns_per_element_cycle_1_thread"] > 0 and stored["contact_ns_per_step"] >= 0
