@@ -13,8 +13,6 @@ Reductions go into per-chunk slots of fixed size, so sums do not depend on the t
 import numba
 from numba import prange
 
-from solver.kernels.schedule import substep_stride
-
 NODE_CHUNK = 2048
 # No 'reassoc': with it LLVM vectorises the short, variable-length slot sum below with AVX-512
 # gathers, which made this pass ~4x slower (89 vs 17-21 ns per element for the sum alone, Zen 4).
@@ -27,8 +25,7 @@ N_SUMS = 5
 
 @numba.njit(parallel=True, fastmath=NODE_FASTMATH, cache=True)
 def node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_slots, external_force,
-              tie_force, dt_old, dt_new, wall_on, wall_z, chunk_sums, node_level, node_dt_old, phase, level_elapsed,
-              node_level_counts):
+              tie_force, dt_old, dt_new, wall_on, wall_z, chunk_sums, node_level, node_dt_old, phase, level_elapsed):
     """Advance velocities and positions. constrained (nn,) uint8: bit i set = DOF i prescribed;
     bit 3 (value 8): the node belongs to a rigid body and is skipped here; bit 4 (value 16): a
     tied hanging node, skipped here and moved by solver/kernels/ties.tie_scatter.
@@ -43,18 +40,13 @@ def node_pass(x, v, mass, constrained, element_forces_flat, node_slot_ptr, node_
     the time its period took (level_elapsed[k], this substep's dt included) with the central
     difference of its own last step node_dt_old (the force is that of the period's start, held);
     its SUM_SPEED2_MAX entry is then (step / dt_new)^2 |v|^2, so that dt_new sqrt() is still how
-    far it went. node_level_counts[k]: the nodes at level k (subcycle.SUB_NODE_COUNTS); a substep that
-    moves fewer than half of them visits the chunks in the spread order (schedule.py), since the nodes
-    near the bullet lie in a few neighbouring chunks."""
+    far it went."""
     n_nodes = x.shape[0]
     n_chunks = chunk_sums.shape[0]
     dt_half_sum = 0.5 * (dt_old + dt_new)
     ties_on = tie_force.shape[0] == n_nodes
     subcycling = node_level.shape[0] == n_nodes and n_nodes > 0
-    # (each chunk's sums are stored by chunk and added in chunk order by the caller: the order changes no result)
-    stride = substep_stride(n_chunks, node_level_counts, phase + 1) if subcycling else 1
-    for visit in prange(n_chunks):
-        chunk = (visit * stride) % n_chunks
+    for chunk in prange(n_chunks):
         kinetic = 0.0
         external_work = 0.0
         wall_work = 0.0

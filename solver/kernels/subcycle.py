@@ -82,11 +82,7 @@ ZONE_RADII = 6.0
 SUB_PHASE, SUB_DT, SUB_MAX_LEVEL, SUB_ZONE, SUB_COARSEST, SUB_UPDATES, SUB_FULL_UPDATES = 0, 1, 2, 3, 4, 5, 6
 SUB_MIN_STEP_FRACTION = 7
 SUB_ELAPSED = 8
-# SUB_ELEMENT_COUNTS + k: live elements at level k, SUB_NODE_COUNTS + k: nodes at level k, both counted when the
-# cycle's levels were assigned; the passes choose their chunk order from them (schedule.substep_stride)
-SUB_ELEMENT_COUNTS = SUB_ELAPSED + MAX_LEVEL + 1
-SUB_NODE_COUNTS = SUB_ELEMENT_COUNTS + MAX_LEVEL + 1
-N_SUB = SUB_NODE_COUNTS + MAX_LEVEL + 1
+N_SUB = SUB_ELAPSED + MAX_LEVEL + 1
 
 
 def new_subcycle_state(n_elements: int, n_nodes: int, on: bool, zone_radius: float = 0.0):
@@ -255,24 +251,9 @@ def assign_levels(state, elem_level, elem_dt_stable, node_level, alive, material
                 changed = True
         if not changed:
             break
-    # the nodes at each level (for the node pass's chunk order) and the coarsest level held by a node
-    node_counts = np.zeros((n_node_chunks, max_level + 1), np.int64)
-    for c in prange(n_node_chunks):
-        first = c * CHUNK
-        last = min((c + 1) * CHUNK, n_nodes)
-        for k in range(max_level + 1):
-            count = 0
-            for n in range(first, last):
-                count += node_level[n] == k
-            node_counts[c, k] = count
     coarsest = 0
-    for k in range(max_level + 1):
-        total = 0
-        for c in range(n_node_chunks):
-            total += node_counts[c, k]
-        state[SUB_NODE_COUNTS + k] = total
-        if total > 0:
-            coarsest = k
+    for n in range(n_nodes):
+        coarsest = max(coarsest, int(node_level[n]))
     state[SUB_COARSEST] = coarsest
     return fraction
 

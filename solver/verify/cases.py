@@ -182,7 +182,7 @@ def rigid_rotation() -> list[VerifyResult]:
         m.v[:] = (target - m.x) / dt
         node_pass(m.x, m.v, m.mass, m.constrained, forces, m.node_slot_ptr, m.node_slots, m.external_force,
                   m.tie_arrays()[3], dt, dt, False, 0.0, sim.chunk_sums,
-                  np.zeros(0, np.int8), np.zeros(0), 0, np.zeros(3), np.zeros(3))
+                  np.zeros(0, np.int8), np.zeros(0), 0, np.zeros(3))
     # one more element pass brings the stress to the final configuration
     sim.element_pass_only(dt)
     R = rotation(total)

@@ -150,7 +150,7 @@ def test_rigid_rotation_rotates_the_gauss_point_stresses():
         m.v[:] = (target - m.x) / dt
         node_pass(m.x, m.v, m.mass, m.constrained, forces, m.node_slot_ptr, m.node_slots, m.external_force,
                   m.tie_arrays()[3], dt, dt, False, 0.0, sim.chunk_sums,
-                  np.zeros(0, np.int8), np.zeros(0), 0, np.zeros(3), np.zeros(3))
+                  np.zeros(0, np.int8), np.zeros(0), 0, np.zeros(3))
     _element_pass(m, dt)
 
     def tensor(s):
