@@ -15,8 +15,9 @@ from solver.kernels.element_pass import element_pass
 from solver.contact.step import SEARCH_TRAVEL, STAT_TOO_MANY
 from solver.kernels.node_pass import (N_SUMS, SUM_EXTERNAL_WORK, SUM_KINETIC, SUM_NONFINITE, SUM_SPEED2_MAX,
                                       SUM_WALL_WORK, node_pass)
-from solver.kernels.subcycle import (SUB_COARSEST, SUB_DT, SUB_ELAPSED, SUB_FULL_UPDATES, SUB_MAX_LEVEL, SUB_PHASE,
-                                     SUB_UPDATES, assign_levels, level_counts, snapshot_positions)
+from solver.kernels.subcycle import (SUB_COARSEST, SUB_DT, SUB_ELAPSED, SUB_ELEMENT_COUNTS, SUB_FULL_UPDATES,
+                                     SUB_MAX_LEVEL, SUB_PHASE, SUB_UPDATES, assign_levels, level_counts,
+                                     snapshot_positions)
 from solver.kernels.ties import tie_gather, tie_scatter
 from solver.rigid.body import rigid_update
 
@@ -110,6 +111,8 @@ def run_cycles(max_steps, t_end, time, dt_old, safety, dt_floor, dt_cap,
                                         conn, x, node_slot_ptr, node_slots, projectile_nodes, tie_slaves, tie_masters,
                                         dt_new / safety)
                 counts = level_counts(elem_level, alive, max_level)
+                for k in range(counts.shape[0]):
+                    sub_state[SUB_ELEMENT_COUNTS + k] = counts[k]
                 # a cycle with no coarse node ends after this step (below): its updates count once
                 steps_in_cycle = 1 if sub_state[SUB_COARSEST] == 0 else period
                 for k in range(counts.shape[0]):

@@ -25,8 +25,9 @@ from solver.erosion import FIRST_RAMP, failing_element_time_step, next_alive_fac
 from solver.kernels.hex8 import (FASTMATH, characteristic_length, hourglass_spring_stiffness, rotate_hourglass_springs,
                                  viscous_hourglass, volume_gradients)
 from solver.kernels.hex8_selective import selective_reduced_range
-from solver.kernels.schedule import spread_stride
+from solver.kernels.schedule import substep_stride
 from solver.kernels.scratch import stack_array_3x3, stack_array_3x8
+from solver.kernels.subcycle import SUB_ELEMENT_COUNTS, SUB_MAX_LEVEL
 from solver.materials import params as P
 from solver.materials.eos import cold_pressure, update_pressure
 from solver.materials.strength import radial_return
@@ -63,12 +64,15 @@ def element_pass(x, v, conn, material, mp, vol0, length0, vol, dev_stress, press
     """
     n_elements = conn.shape[0]
     n_chunks = chunk_dt.shape[0]
-    (_, elem_level, elem_t_last, elem_dt_stable, x_snapshot, _, _) = subcycle
+    (sub_state, elem_level, elem_t_last, elem_dt_stable, x_snapshot, _, _) = subcycle
     subcycling = elem_level.shape[0] == n_elements and n_elements > 0
-    # a substep that updates only the level-0 cells near the bullet visits the chunks in an order that
-    # gives each thread its share of them (schedule.py); a pass over (nearly) all elements keeps the
-    # plain order, whose neighbouring chunks share nodes in the cache (5 % faster)
-    stride = spread_stride(n_chunks) if subcycling and phase & 1 == 1 else 1
+    # a substep that updates only the fine cells near the bullet and the cavity visits the chunks in an
+    # order that gives each thread its share of them (schedule.py); a pass over (nearly) all elements keeps
+    # the plain order, whose neighbouring chunks share nodes in the cache (5 % faster)
+    stride = 1
+    if subcycling:
+        max_level = int(sub_state[SUB_MAX_LEVEL])
+        stride = substep_stride(n_chunks, sub_state[SUB_ELEMENT_COUNTS:SUB_ELEMENT_COUNTS + max_level + 1], phase)
     for visit in prange(n_chunks):
         chunk = (visit * stride) % n_chunks
         xe = stack_array_3x8()

@@ -82,7 +82,10 @@ ZONE_RADII = 6.0
 SUB_PHASE, SUB_DT, SUB_MAX_LEVEL, SUB_ZONE, SUB_COARSEST, SUB_UPDATES, SUB_FULL_UPDATES = 0, 1, 2, 3, 4, 5, 6
 SUB_MIN_STEP_FRACTION = 7
 SUB_ELAPSED = 8
-N_SUB = SUB_ELAPSED + MAX_LEVEL + 1
+# SUB_ELEMENT_COUNTS + k: live elements at level k, counted when the cycle's levels were assigned; the element
+# pass chooses its chunk order from them (schedule.substep_stride)
+SUB_ELEMENT_COUNTS = SUB_ELAPSED + MAX_LEVEL + 1
+N_SUB = SUB_ELEMENT_COUNTS + MAX_LEVEL + 1
 
 
 def new_subcycle_state(n_elements: int, n_nodes: int, on: bool, zone_radius: float = 0.0):

@@ -9,11 +9,16 @@ global one are updated every 2nd or 4th step, their nodes moved at the end of ea
   energy balance, its slaves on their edges, updates far fewer elements, and moves like the run
   without subcycling.
 """
+import copy
+
 import numpy as np
 import pytest
 
-from solver.kernels.subcycle import (LEVEL_MARGIN, MAX_LEVEL, SUB_DT, SUB_MIN_STEP_FRACTION, SUB_ZONE, assign_levels,
-                                     level_counts)
+from solver.kernels.element_pass import CHUNK as ELEMENT_CHUNK
+from solver.kernels.element_pass import element_pass
+from solver.kernels.schedule import spread_stride, substep_stride
+from solver.kernels.subcycle import (LEVEL_MARGIN, MAX_LEVEL, SUB_DT, SUB_ELEMENT_COUNTS, SUB_MIN_STEP_FRACTION,
+                                     SUB_ZONE, assign_levels, level_counts)
 from solver.mesh.block import box, graded_block
 from solver.model import build_model
 from solver.reference.materials import GELATIN_PRESETS, LEAD
@@ -24,6 +29,9 @@ from test_far_field_coarsening import smooth_velocity   # (tests/unit is on the 
 BLOCK = dict(length=0.04, width=0.16, height=0.16, fine_size=0.002, fine_radius=0.004, growth=1.5, max_size=0.02)
 # a larger block with a thinner fine zone, so that most elements can take longer steps
 WIDE_BLOCK = dict(length=0.06, width=0.2, height=0.2, fine_size=0.002, fine_radius=0.002, growth=1.6, max_size=0.02)
+# a block of enough chunks for the spread order to differ from the plain one (4 930 elements in 10 chunks of
+# the element pass)
+LONG_BLOCK = dict(length=0.08, width=0.08, height=0.08, fine_size=0.001, fine_radius=0.003, growth=1.3, max_size=0.01)
 
 
 def _model(with_lead=False, block=BLOCK):
@@ -44,10 +52,10 @@ def _levels(sim):
     return state, elem_level, node_level
 
 
-def _after_first_steps(with_lead=False):
+def _after_first_steps(with_lead=False, block=BLOCK):
     """(model, state, element levels, element stable steps, node levels) of a subcycled block run 2 us, when
     every element has a stable step."""
-    model = _model(with_lead=with_lead)
+    model = _model(with_lead=with_lead, block=block)
     sim = Simulation(model, max_energy_error=None, subcycling=True)
     sim.start()
     sim.advance(2e-6)
@@ -215,3 +223,54 @@ def test_node_levels_are_the_smallest_of_their_live_elements_either_way_they_are
     np.testing.assert_array_equal(node_level[~tied], expected[~tied])
     # (a tie group takes the smallest level of its members: never coarser than any of them alone)
     assert (node_level[tied] <= expected[tied]).all()
+
+
+def test_a_substep_updating_few_cells_spreads_its_chunks_over_the_threads():
+    """substep_stride: the spread order where the levels an element pass updates hold fewer than half of the
+    live cells counted at the cycle's start (the 7N6 standard's phase 2: 42 870 of 372 783), else the plain one."""
+    standard = np.array([37253.0, 5629.0, 329913.0])      # its element counts at 0.15 ms
+    preview = np.array([4507.0, 32990.0, 10.0])            # the preview's (session 32)
+    h = spread_stride(739)
+    assert h != 1
+    assert [substep_stride(739, standard, phase) for phase in range(4)] == [1, h, h, h]
+    assert [substep_stride(739, preview, phase) for phase in range(4)] == [1, h, 1, h]
+
+
+def test_the_element_pass_gives_the_same_result_in_either_chunk_order():
+    """The element pass of a substep that updates few cells visits its chunks in the spread order; every
+    chunk's results are stored by chunk (the step and the erosions reduced in chunk order by the time loop),
+    so the outcome is the plain order's to the bit."""
+    model, state, elem_level, elem_dt, node_level = _after_first_steps(block=LONG_BLOCK)
+    near_axis = np.flatnonzero(np.linalg.norm(model.x[:, :2], axis=1) < 1e-3)[:4].astype(np.int64)
+    state[SUB_ZONE] = 0.004
+    reference = state[SUB_DT] / model.time_step_safety
+    elem_dt[:] = LEVEL_MARGIN * 8.0 * reference            # every cell outside the zone at MAX_LEVEL
+    _assign(model, state, elem_level, elem_dt, node_level, near_axis, reference)
+    counts = level_counts(elem_level, model.alive, MAX_LEVEL)
+    state[SUB_ELEMENT_COUNTS:SUB_ELEMENT_COUNTS + MAX_LEVEL + 1] = counts
+    n_chunks = -(-model.n_elements // ELEMENT_CHUNK)
+    phase = 2                                  # the elements of levels 0 and 1 updated
+    assert substep_stride(n_chunks, counts.astype(np.float64), phase) != 1
+    assert substep_stride(n_chunks, np.array([1.0, 0.0, 0.0]), phase) == 1     # the counts of the plain run
+    model.v[:, 2] += 1.0e-3 * np.sin(300.0 * model.x[:, 2])     # some strain for the pass to take
+    outcomes = []
+    for order in ("spread", "plain"):
+        m = copy.deepcopy(model)
+        sub = tuple(a.copy() for a in (state, elem_level, np.zeros(m.n_elements), elem_dt,
+                                       np.repeat(m.x[None], MAX_LEVEL, axis=0), node_level, np.full(m.n_nodes, 1e-8)))
+        if order == "plain":                   # counts that make every level count as updated
+            sub[0][SUB_ELEMENT_COUNTS:SUB_ELEMENT_COUNTS + MAX_LEVEL + 1] = (1.0, 0.0, 0.0)
+        chunk_dt, chunk_element, chunk_died = np.zeros(n_chunks), np.zeros(n_chunks, np.int64), np.zeros(n_chunks, np.int64)
+        element_pass(m.x, m.v, m.conn, m.material, m.mat_params, m.vol0, m.length0, m.vol, m.dev_stress, m.pressure,
+                     m.plastic_strain, m.energy, m.temperature, m.alive, m.bulk_visc_energy, m.hourglass_energy,
+                     m.element_forces, m.hourglass_previous, m.bulk_visc_previous, 1e-8, m.hourglass_coef,
+                     m.q_quadratic, m.q_linear, chunk_dt, chunk_element, chunk_died, m.integration_point_arrays(),
+                     sub, phase, 2e-8)
+        outcomes.append((m.dev_stress, m.pressure, m.plastic_strain, m.energy, m.vol, m.alive, m.element_forces,
+                         m.hourglass_previous, m.bulk_visc_previous, sub[2], sub[3], chunk_dt, chunk_element,
+                         chunk_died))
+    updated = (elem_level <= 1) & (model.alive > 0)
+    assert 0 < updated.sum() < 0.5 * model.n_elements
+    assert np.abs(outcomes[0][0][updated]).max() > 0.0      # the updated cells took a stress
+    for spread, plain in zip(*outcomes):
+        np.testing.assert_array_equal(spread, plain)
