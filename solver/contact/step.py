@@ -155,6 +155,51 @@ def _search_is_stale(search, near_lo, near_hi):
     return search[SEARCH_TRAVEL] + grown >= search[SEARCH_SLACK]
 
 
+@numba.njit(parallel=True, cache=True)
+def _mark_listed(x, alive, face_nodes, face_owner, face_other, dims, ptr, ids, i0, i1, j0, j1, k0, k1, lo, hi,
+                 of_faces, flags):
+    """flags[q] = 1 for each entry q of the grid cells i0..i1, j0..j1, k0..k1 that the candidate list takes, 0
+    for the others: a node inside lo..hi, or (of_faces) a face not eroded on both sides whose current box
+    meets lo..hi. Positions only: one task per (i, j) column of the grid, over the threads."""
+    nj = j1 - j0 + 1
+    n_columns = max(i1 - i0 + 1, 0) * max(nj, 0)
+    for column in prange(n_columns):
+        a = i0 + column // nj
+        b = j0 + column % nj
+        for c in range(k0, k1 + 1):
+            flat = (a * dims[1] + b) * dims[2] + c
+            for q in range(ptr[flat], ptr[flat + 1]):
+                item = ids[q]
+                if of_faces:
+                    taken = ((alive[face_owner[item]] > 0.0 or (face_other[item] >= 0 and alive[face_other[item]] > 0.0))
+                             and _face_near(x, face_nodes, item, lo, hi))
+                else:
+                    taken = _node_inside(x, item, lo, hi)
+                flags[q] = 1 if taken else 0
+
+
+@numba.njit(cache=True)
+def _listed_in_grid_order(x, alive, face_nodes, face_owner, face_other, origin, cell, dims, ptr, ids, wide_lo, wide_hi,
+                          lo, hi, of_faces, out):
+    """Write into out[:count] the entries of the grid cells covering wide_lo..wide_hi that _mark_listed takes, in
+    the grid's order (cell by cell, i slowest), and return count: the tests run over the threads, the list is
+    the one a single thread's scan would make."""
+    i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, origin, cell, dims)
+    flags = np.empty(ids.shape[0], np.uint8)
+    _mark_listed(x, alive, face_nodes, face_owner, face_other, dims, ptr, ids, i0, i1, j0, j1, k0, k1, lo, hi,
+                 of_faces, flags)
+    count = 0
+    for a in range(i0, i1 + 1):
+        for b in range(j0, j1 + 1):
+            for c in range(k0, k1 + 1):
+                flat = (a * dims[1] + b) * dims[2] + c
+                for q in range(ptr[flat], ptr[flat + 1]):
+                    if flags[q] != 0:
+                        out[count] = ids[q]
+                        count += 1
+    return count
+
+
 @numba.njit(cache=True)
 def _build_candidates(x, alive, face_nodes, face_owner, face_other, origin, cell, dims, ptr, ids,
                       node_origin, node_cell, node_dims, node_ptr, node_ids,
@@ -163,35 +208,15 @@ def _build_candidates(x, alive, face_nodes, face_owner, face_other, origin, cell
     current box meets the near box widened by `slack`; faces whose elements have all eroded
     never come back and are left out. List the target nodes (from their static grid, out to the
     margin) that lie inside the widened near box the same way, in the grid's order, which is the
-    order the per-step scan of the grid visited them in."""
+    order the per-step scan of the grid visited them in. (The tests run over the threads since session 34:
+    a build took ~13 ms in one thread on the 7N6 `standard` at 0.15 ms, once every ~8 steps.)"""
     lo = near_lo - slack
     hi = near_hi + slack
-    m = 0
-    i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, node_origin, node_cell, node_dims)
-    for a in range(i0, i1 + 1):
-        for b in range(j0, j1 + 1):
-            for c in range(k0, k1 + 1):
-                flat = (a * node_dims[1] + b) * node_dims[2] + c
-                for q in range(node_ptr[flat], node_ptr[flat + 1]):
-                    node = node_ids[q]
-                    if _node_inside(x, node, lo, hi):
-                        node_candidates[m] = node
-                        m += 1
-    search[SEARCH_NODE_COUNT] = m
-    n = 0
-    i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, origin, cell, dims)
-    for a in range(i0, i1 + 1):
-        for b in range(j0, j1 + 1):
-            for c in range(k0, k1 + 1):
-                flat = (a * dims[1] + b) * dims[2] + c
-                for q in range(ptr[flat], ptr[flat + 1]):
-                    f = ids[q]
-                    if alive[face_owner[f]] <= 0.0 and (face_other[f] < 0 or alive[face_other[f]] <= 0.0):
-                        continue
-                    if _face_near(x, face_nodes, f, lo, hi):
-                        candidates[n] = f
-                        n += 1
-    search[SEARCH_COUNT] = n
+    search[SEARCH_NODE_COUNT] = _listed_in_grid_order(x, alive, face_nodes, face_owner, face_other, node_origin,
+                                                      node_cell, node_dims, node_ptr, node_ids, wide_lo, wide_hi,
+                                                      lo, hi, False, node_candidates)
+    search[SEARCH_COUNT] = _listed_in_grid_order(x, alive, face_nodes, face_owner, face_other, origin, cell, dims,
+                                                 ptr, ids, wide_lo, wide_hi, lo, hi, True, candidates)
     search[SEARCH_TRAVEL] = 0.0
     search[SEARCH_BUILDS] += 1.0
     search[SEARCH_SLACK] = slack
