@@ -151,3 +151,60 @@ def test_a_projectile_node_inside_an_element_does_not_throw_its_face_off():
     # which throws them off at 335 m/s (F0 >= F1 + 40 N, F1 = 10 010 N + F0 / 4)
     speed_gained = np.abs(f_ext[1:4, 2]) * dt / mass[1:4]
     assert speed_gained.max() <= 1.0 + 1e-9
+
+
+def test_the_list_rebuild_takes_what_a_serial_scan_of_the_grid_takes_in_its_order():
+    """The candidate list's rebuild tests the grid's faces and nodes over the threads and lists them in one
+    thread in the grid's order (solver/contact/step.py _listed_in_grid_order): the same entries, in the same
+    order, as a plain scan of the grid cell by cell, for faces (eroded ones left out) and nodes alike."""
+    from solver.contact.grid import cell_range
+    from solver.contact.step import _listed_in_grid_order
+    scene = parse_scene({"projectile": "7n6", "impact_velocity_m_s": 918.0, "yaw_deg": 0, "spin": False,
+                         "preset": "preview", "block": {"length_mm": 40, "width_mm": 20, "height_mm": 20},
+                         "end_time_ms": 0.04, "outputs": {"vtkhdf": False, "vtp": False, "plots": False}})
+    case = build_case(scene)
+    sim = Simulation(case.model, contact=case.contact, rigid=case.rigid)
+    sim.advance(10e-6)
+    m = case.model
+    arrays = sim._contact_args[0]
+    face_nodes, face_owner, face_other = arrays[0], arrays[1], arrays[2]
+    face_grid, node_grid = arrays[3:8], arrays[8:13]
+    alive = m.alive.copy()
+    alive[::7] = 0.0                                  # some eroded cells: faces eroded on both sides drop out
+    x = m.x
+
+    def serial(grid, wide_lo, wide_hi, lo, hi, of_faces):
+        origin, cell, dims, ptr, ids = grid
+        i0, i1, j0, j1, k0, k1 = cell_range(wide_lo, wide_hi, origin, cell, dims)
+        taken = []
+        for a in range(i0, i1 + 1):
+            for b in range(j0, j1 + 1):
+                for c in range(k0, k1 + 1):
+                    flat = (a * dims[1] + b) * dims[2] + c
+                    for item in ids[ptr[flat]:ptr[flat + 1]]:
+                        if of_faces:
+                            other = face_other[item]
+                            if alive[face_owner[item]] <= 0.0 and (other < 0 or alive[other] <= 0.0):
+                                continue
+                            corners = x[face_nodes[item, :4]]
+                            if (corners.max(axis=0) < lo).any() or (corners.min(axis=0) > hi).any():
+                                continue
+                        elif (x[item] < lo).any() or (x[item] > hi).any():
+                            continue
+                        taken.append(item)
+        return np.array(taken, np.int64)
+
+    tip = x[case.contact.projectile_nodes]
+    boxes = [(tip.min(axis=0) - 0.01, tip.max(axis=0) + 0.01, tip.min(axis=0) - 0.002, tip.max(axis=0) + 0.002),
+             (x.min(axis=0) - 1.0, x.max(axis=0) + 1.0, x.min(axis=0), x.max(axis=0)),                # everything
+             (x.max(axis=0) + 1.0, x.max(axis=0) + 2.0, x.max(axis=0) + 1.0, x.max(axis=0) + 2.0)]    # nothing
+    counts = []
+    for wide_lo, wide_hi, lo, hi in boxes:
+        for grid, of_faces in ((face_grid, True), (node_grid, False)):
+            expected = serial(grid, wide_lo, wide_hi, lo, hi, of_faces)
+            out = np.full(len(grid[4]) + 1, -1, np.int64)
+            count = _listed_in_grid_order(x, alive, face_nodes, face_owner, face_other, *grid, wide_lo, wide_hi,
+                                          lo, hi, of_faces, out)
+            np.testing.assert_array_equal(out[:count], expected)
+            counts.append(count)
+    assert counts[0] > 0 and counts[1] > 0 and counts[2] > counts[0] and counts[4] == counts[5] == 0
