@@ -164,18 +164,23 @@ def _mark_listed(x, alive, face_nodes, face_owner, face_other, dims, ptr, ids, i
     nj = j1 - j0 + 1
     n_columns = max(i1 - i0 + 1, 0) * max(nj, 0)
     for column in prange(n_columns):
-        a = i0 + column // nj
-        b = j0 + column % nj
-        for c in range(k0, k1 + 1):
-            flat = (a * dims[1] + b) * dims[2] + c
-            for q in range(ptr[flat], ptr[flat + 1]):
-                item = ids[q]
-                if of_faces:
-                    taken = ((alive[face_owner[item]] > 0.0 or (face_other[item] >= 0 and alive[face_other[item]] > 0.0))
-                             and _face_near(x, face_nodes, item, lo, hi))
-                else:
-                    taken = _node_inside(x, item, lo, hi)
-                flags[q] = 1 if taken else 0
+        first, last = _column_entries(ptr, dims, i0 + column // nj, j0 + column % nj, k0, k1)
+        for q in range(first, last):
+            item = ids[q]
+            if of_faces:
+                taken = ((alive[face_owner[item]] > 0.0 or (face_other[item] >= 0 and alive[face_other[item]] > 0.0))
+                         and _face_near(x, face_nodes, item, lo, hi))
+            else:
+                taken = _node_inside(x, item, lo, hi)
+            flags[q] = 1 if taken else 0
+
+
+@numba.njit(inline="always", cache=True)
+def _column_entries(ptr, dims, a, b, k0, k1):
+    """The entries (first, last + 1) of grid cells (a, b, k0..k1): the cells of a column lie next to each other in
+    the grid's order (k fastest), and so do their entries."""
+    flat = (a * dims[1] + b) * dims[2]
+    return ptr[flat + k0], ptr[flat + k1 + 1]
 
 
 @numba.njit(cache=True)
@@ -191,12 +196,11 @@ def _listed_in_grid_order(x, alive, face_nodes, face_owner, face_other, origin, 
     count = 0
     for a in range(i0, i1 + 1):
         for b in range(j0, j1 + 1):
-            for c in range(k0, k1 + 1):
-                flat = (a * dims[1] + b) * dims[2] + c
-                for q in range(ptr[flat], ptr[flat + 1]):
-                    if flags[q] != 0:
-                        out[count] = ids[q]
-                        count += 1
+            first, last = _column_entries(ptr, dims, a, b, k0, k1)
+            for q in range(first, last):
+                if flags[q] != 0:
+                    out[count] = ids[q]
+                    count += 1
     return count
 
 

@@ -28,8 +28,8 @@ updates nearly all of them. The 7N6 `standard`'s cells are mostly at level 2, an
 42 870 cells that phase 2 updates lay in the first thread's half. In its time loop (a Python copy of
 run_cycles timing each kernel call, 80 major cycles from 0.15 ms, 2 threads, medians over the cycles of each
 pass's time over the same cycle's phase-1 pass): phase 2 took 2.43 and 2.54x the phase-1 pass in the plain
-order, 1.53 and 1.66x spread (it updates 1.53x as many cells), about 0.9 of a phase-1 pass (~5 ms, 4 %) less
-a major cycle. The node pass moves such substeps' nodes (level 0) in one thread's half too (43 099 of 44 326),
+order, 1.53 and 1.66x spread (it updates 1.53x as many cells). With the old and the new loop alternating the
+cycles of one simulation (160 cycles), the pass went from 15.5 to 12.9 ms (medians), 2-4 % of a major cycle. The node pass moves such substeps' nodes (level 0) in one thread's half too (43 099 of 44 326),
 but there the spread order gained nothing (0.32-0.36x the phase-1 element pass either way) and is not used.
 """
 import numba
@@ -68,15 +68,15 @@ def spread_stride(n_chunks):
 
 
 @numba.njit(cache=True)
-def substep_stride(n_chunks, level_counts, phase_of_update):
+def substep_stride(n_chunks, level_counts, phase):
     """h of the visiting order for a subcycled element pass: spread_stride where the levels this pass updates
     hold fewer than half of the live elements, else 1 (the plain order). level_counts[k]: the live elements at
     level k when the cycle's levels were assigned (solver/kernels/subcycle.py SUB_ELEMENT_COUNTS); level k is
-    updated where 2^k divides phase_of_update (the substep's phase)."""
+    updated where 2^k divides the substep's phase."""
     updated = 0.0
     total = 0.0
     for k in range(level_counts.shape[0]):
         total += level_counts[k]
-        if phase_of_update & ((1 << k) - 1) == 0:
+        if phase & ((1 << k) - 1) == 0:
             updated += level_counts[k]
     return spread_stride(n_chunks) if 2.0 * updated < total else 1
