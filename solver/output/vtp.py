@@ -17,8 +17,12 @@ from pathlib import Path
 from typing import Mapping
 
 import numpy as np
-import vtk
-from vtk.util.numpy_support import numpy_to_vtk
+# the four classes this module needs, from their own modules: `import vtk` loads every VTK module
+# (1.4 s of a case's start on the 2-core VM, against 0.3 s for these)
+from vtkmodules.util.numpy_support import numpy_to_vtk
+from vtkmodules.vtkCommonCore import vtkPoints
+from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData
+from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter
 
 from solver.analysis.geometry import detect_symmetry
 from solver.output.faces import outer_faces, section_faces
@@ -29,23 +33,23 @@ MAX_VTKJS_ID = 2**31 - 1
 
 
 def polydata_from_quads(points: np.ndarray, faces: np.ndarray,
-                        cell_arrays: Mapping[str, np.ndarray]) -> vtk.vtkPolyData:
+                        cell_arrays: Mapping[str, np.ndarray]) -> vtkPolyData:
     """PolyData of the quads `faces` (indices into `points`); only the points used are kept."""
     used, local = np.unique(faces, return_inverse=True)
     if len(used) > MAX_VTKJS_ID or local.size > MAX_VTKJS_ID:
         raise ValueError("too many points/ids for vtk.js (32-bit ids)")
-    pts = vtk.vtkPoints()
+    pts = vtkPoints()
     pts.SetData(numpy_to_vtk(np.ascontiguousarray(points[used], np.float32), deep=True))
     # 32-bit cell storage makes the XML writer emit Int32 connectivity/offsets (vtk.js-safe).
     offsets = numpy_to_vtk(np.arange(0, 4 * len(faces) + 1, 4, dtype=np.int32), deep=True)
     connectivity = numpy_to_vtk(local.reshape(-1).astype(np.int32), deep=True)
-    polys = vtk.vtkCellArray()
+    polys = vtkCellArray()
     polys.SetData(offsets, connectivity)
-    poly = vtk.vtkPolyData()
+    poly = vtkPolyData()
     poly.SetPoints(pts)
     poly.SetPolys(polys)
     for set_empty in (poly.SetVerts, poly.SetLines, poly.SetStrips):
-        empty = vtk.vtkCellArray()
+        empty = vtkCellArray()
         empty.Use32BitStorage()
         set_empty(empty)
     for name, values in cell_arrays.items():
@@ -55,10 +59,10 @@ def polydata_from_quads(points: np.ndarray, faces: np.ndarray,
     return poly
 
 
-def write_vtp(path: str | os.PathLike, poly: vtk.vtkPolyData) -> None:
+def write_vtp(path: str | os.PathLike, poly: vtkPolyData) -> None:
     """Write `poly` as vtk.js-readable XML PolyData (zlib, appended raw, Int32 ids), atomically."""
     tmp = Path(str(path) + ".tmp")
-    writer = vtk.vtkXMLPolyDataWriter()
+    writer = vtkXMLPolyDataWriter()
     writer.SetFileName(str(tmp))
     writer.SetInputData(poly)
     writer.SetCompressorTypeToZLib()
