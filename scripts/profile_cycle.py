@@ -94,9 +94,10 @@ def format_profile(times: dict, wall: float, cycles: int) -> str:
 
 
 def main(argv=None) -> int:
+    from solver.presets import PRESET_NAMES
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("scene", help="scene YAML or JSON file")
-    ap.add_argument("--preset", help="accuracy preset instead of the scene's")
+    ap.add_argument("--preset", choices=PRESET_NAMES, help="accuracy preset instead of the scene's")
     ap.add_argument("--from-ms", type=float, default=0.1, help="simulated time to reach before profiling [ms]")
     ap.add_argument("--cycles", type=int, default=40, help="major cycles to profile")
     ap.add_argument("--threads", type=int, default=2)
@@ -104,19 +105,15 @@ def main(argv=None) -> int:
 
     import numba
     import numpy as np
-    import yaml
     numba.set_num_threads(a.threads)
     from solver.builder import build_case
-    from solver.scene import Scene
+    from solver.scene import load_scene
     from solver.simulation import Simulation
-    with open(a.scene) as f:
-        scene_dict = yaml.safe_load(f)
+    scene = load_scene(a.scene)
     if a.preset:
-        scene_dict["preset"] = a.preset
-    case = build_case(Scene(**scene_dict))
-    sim = Simulation(case.model, contact=case.contact, rigid=case.rigid,
-                     shedding_elements=case.projectile_element_ids if case.rigid is None else None,
-                     subcycling=case.effects.time_subcycling)
+        scene = scene.model_copy(update={"preset": a.preset})     # as `woundsim run --preset` does
+    case = build_case(scene)
+    sim = Simulation.for_case(case)
     sim.start()
     started = time.perf_counter()
     sim.advance(a.from_ms * 1e-3)

@@ -81,11 +81,7 @@ def run_case(scene: Scene, out_dir: Path | str, progress: Callable[[dict], None]
     t_cap = end_time_cap(scene, t_estimate)     # the end time goes on past the estimate (see there)
     extensions = 0
     recorder = CaseRecorder(case, out_dir, t_end)
-    # a deformable projectile's eroded elements are fragments: their mass leaves the remnant
-    # (solver/erosion.shed_eroded_mass); a rigid one never erodes (its elements carry no stress)
-    sim = Simulation(case.model, contact=case.contact, rigid=case.rigid,
-                     shedding_elements=case.projectile_element_ids if case.rigid is None else None,
-                     subcycling=case.effects.time_subcycling)
+    sim = Simulation.for_case(case)
     compile_started = wallclock.perf_counter()
     sim.start()
     compile_s = wallclock.perf_counter() - compile_started

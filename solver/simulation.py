@@ -161,6 +161,16 @@ class Simulation:
         self.shed_kinetic = 0.0
         self.shed_mass = 0.0
 
+    @classmethod
+    def for_case(cls, case) -> "Simulation":
+        """The simulation of a built case (solver/builder.build_case) as run_case runs it: its contact, its rigid
+        projectile if any, the planner's time subcycling, and a deformable projectile's eroded elements as
+        fragments whose mass leaves the remnant (solver/erosion.shed_eroded_mass; a rigid one never erodes,
+        its elements carry no stress)."""
+        return cls(case.model, contact=case.contact, rigid=case.rigid,
+                   shedding_elements=case.projectile_element_ids if case.rigid is None else None,
+                   subcycling=case.effects.time_subcycling)
+
     # ------------------------------------------------------------------------------------
     def _cycles(self, max_steps: int, t_end: float) -> None:
         m = self.model

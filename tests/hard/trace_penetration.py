@@ -45,10 +45,7 @@ def main() -> None:
         scene = parse_scene(json.loads(args.scene))
     case = build_case(scene)
     m = case.model
-    # the same simulation run_case builds (solver/run.py): shedding and the planner's subcycling
-    sim = Simulation(m, contact=case.contact, rigid=case.rigid,
-                     shedding_elements=case.projectile_element_ids if case.rigid is None else None,
-                     subcycling=case.effects.time_subcycling)
+    sim = Simulation.for_case(case)     # the simulation run_case builds (solver/run.py)
     sim.start()
     faces = case.contact.faces
     faces_of = defaultdict(list)
